@@ -74,12 +74,13 @@ import copy
 import json
 import math
 import os
-import tempfile
 from pathlib import Path
 from typing import Iterable
 
 import numpy as np
 import pandas as pd
+
+from mmg.fileio import atomic_write
 
 TEST_KINDS = ("drift", "yaw", "yaw_drift", "rudder", "drift_rudder", "open_water", "resistance")
 CONDITION_COLUMNS = ("beta_deg", "r_prime", "delta_deg", "U_m_s", "n_P_rps", "J_P")
@@ -459,18 +460,11 @@ def write_captive(frame: pd.DataFrame, path: str | os.PathLike) -> Path:
     if suffix not in (".csv", ".nc", ".nc4", ".netcdf"):
         raise CaptiveDataError(f"{path}: unknown file type {path.suffix!r} (expected .csv or .nc)")
     clean = validate(frame, source=str(path))
-    fd, tmp_name = tempfile.mkstemp(dir=path.parent if str(path.parent) else ".", prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    tmp = Path(tmp_name)
-    try:
+    with atomic_write(path) as tmp:
         if suffix == ".csv":
             _write_csv(clean, tmp)
         else:
             _write_netcdf(clean, tmp)
-        os.replace(tmp, path)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
     return path
 
 

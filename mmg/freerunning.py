@@ -56,13 +56,13 @@ CSV runs, :func:`read_csv_run` and :func:`write_csv_run`; :func:`read_run` picks
 from __future__ import annotations
 
 import math
-import os
 import re
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
+from mmg.fileio import atomic_write
 from mmg.data_paths import MARIN_RUNS, data_dir, marin_run_path
 from mmg.indices import approach_speed, execute_time
 from mmg.trajectory import make_trajectory
@@ -289,15 +289,9 @@ def write_csv_run(ds: xr.Dataset, path, sample: int = 0) -> None:
         np.degrees(run["delta"].values),
         run["n_P"].values,
     ])
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        with open(tmp, "w") as fh:
-            fh.write("\n".join(header) + "\n" + ",".join(CSV_COLUMNS) + "\n")
-            np.savetxt(fh, columns, delimiter=",", fmt="%.15g")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
+    with atomic_write(path, "w") as fh:
+        fh.write("\n".join(header) + "\n" + ",".join(CSV_COLUMNS) + "\n")
+        np.savetxt(fh, columns, delimiter=",", fmt="%.15g")
 
 
 def read_run(path, **options) -> xr.Dataset:

@@ -90,16 +90,8 @@ def earth_velocities(traj: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:
 
 
 def save_netcdf(ds: xr.Dataset, path) -> None:
-    """Write a Dataset to NetCDF atomically (a temporary file renamed into place)."""
-    import os
-    import uuid
-    from pathlib import Path
+    """Write a Dataset to NetCDF atomically (:func:`mmg.fileio.atomic_write`)."""
+    from mmg.fileio import atomic_write
 
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:6]}")
-    try:
+    with atomic_write(path) as tmp:
         ds.to_netcdf(tmp)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()

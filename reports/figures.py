@@ -2,10 +2,10 @@
 
 from __future__ import annotations
 
-import os
-from pathlib import Path
 
 import numpy as np
+
+from mmg.fileio import atomic_write
 
 
 def pyplot():
@@ -23,14 +23,10 @@ _pyplot = pyplot
 
 def save_figure(fig, path) -> None:
     """Save atomically: to a temporary file beside ``path``, then rename."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.stem}.tmp-{os.getpid()}{path.suffix}")
     try:
-        fig.savefig(tmp, dpi=120, bbox_inches="tight")
-        os.replace(tmp, path)
+        with atomic_write(path) as tmp:
+            fig.savefig(tmp, dpi=120, bbox_inches="tight")
     finally:
-        if tmp.exists():
-            tmp.unlink()
         pyplot().close(fig)
 
 

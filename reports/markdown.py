@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import math
-import os
-import uuid
 from pathlib import Path
 from typing import Iterable, Sequence
 
 import numpy as np
 import pandas as pd
+
+from mmg.fileio import atomic_write, write_text_atomic
 
 
 def number(value, digits: int = 3, signed: bool = False) -> str:
@@ -85,33 +85,14 @@ def image(path: str | Path, alt: str) -> str:
     return f"![{alt}]({Path(path).name})"
 
 
-def _temporary(path: Path) -> Path:
-    return path.with_name(f".{path.name}.tmp-{os.getpid()}-{uuid.uuid4().hex[:6]}")
-
-
-def write_text(path: str | Path, text: str) -> Path:
-    """Write ``text`` to ``path`` atomically (a temporary file beside it, then :func:`os.replace`)."""
-    path = Path(path)
-    tmp = _temporary(path)
-    try:
-        tmp.write_text(text if text.endswith("\n") else text + "\n", encoding="utf-8")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+write_text = write_text_atomic
 
 
 def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g") -> Path:
     """Write a table as CSV atomically (no index column; NaN as an empty field)."""
     path = Path(path)
-    tmp = _temporary(path)
-    try:
+    with atomic_write(path) as tmp:
         frame.to_csv(tmp, index=False, float_format=float_format)
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
     return path
 
 

@@ -39,6 +39,7 @@ import numpy as np
 import xarray as xr
 
 from mmg.coefficients import Coefficients
+from mmg.fileio import write_text_atomic
 from mmg.trajectory import save_netcdf
 
 FORMAT_VERSION = 1
@@ -404,9 +405,7 @@ class Campaign:
             return
         info = {"name": self.name, "key": self.key, "n_samples": self.n_samples, "chunk_size": self.chunk_size,
                 "n_chunks": self.n_chunks, "format": FORMAT_VERSION, **(extra or {})}
-        tmp = manifest.with_name(f".campaign.json.tmp-{os.getpid()}")
-        tmp.write_text(json.dumps(info, indent=1, default=str))
-        os.replace(tmp, manifest)
+        write_text_atomic(manifest, json.dumps(info, indent=1, default=str))
 
     def run(self, executor="local", scheduler=None, workers: int | None = None, progress=None,
             manifest: dict | None = None) -> xr.Dataset:

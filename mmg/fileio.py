@@ -1,0 +1,86 @@
+"""Atomic file writing: the one place that puts a finished file where a reader can see it.
+
+Every writer in the project (trajectories, captive frames, runs, coefficient files, campaign
+chunks, reports, figures) writes to a temporary file beside the target and renames it into
+place, so a reader sees the old file or the complete new one, never half of one; on any error
+the temporary file is removed.
+"""
+
+from __future__ import annotations
+
+import os
+import uuid
+from contextlib import contextmanager
+from pathlib import Path
+from typing import Iterator
+
+TEMPORARY_MARK = ".tmp-"
+
+
+def temporary_path(path: str | os.PathLike) -> Path:
+    """A fresh temporary name beside ``path``: ``.NAME.tmp-PID-RANDOM.SUFFIX``.
+
+    The writer's process id is in the name (a campaign can tell a dead writer's file from a live
+    one's) and the suffix is kept (matplotlib and xarray choose the format by it).
+    """
+    path = Path(path)
+    return path.with_name(f".{path.name}{TEMPORARY_MARK}{os.getpid()}-{uuid.uuid4().hex[:8]}{path.suffix}")
+
+
+def writer_pid(temporary: str | os.PathLike) -> int | None:
+    """The process id in a name made by :func:`temporary_path` (None for any other name)."""
+    name = Path(temporary).name
+    if TEMPORARY_MARK not in name:
+        return None
+    head = name.rsplit(TEMPORARY_MARK, 1)[1].split("-", 1)[0]
+    return int(head) if head.isdigit() else None
+
+
+def check_writable(path: str | os.PathLike, what: str = "output") -> Path:
+    """Check before any work that ``path`` can be written: its folder exists (or is created), is a
+    folder and is writable, and ``path`` itself is not a folder. Returns ``path`` as a :class:`Path`."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{what} {path} is a folder; expected a file name")
+    folder = path.parent if str(path.parent) else Path(".")
+    if folder.exists() and not folder.is_dir():
+        raise ValueError(f"{what} {path}: {folder} is not a folder")
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ValueError(f"{what} {path}: cannot create the folder {folder} ({exc.strerror})") from None
+    if not os.access(folder, os.W_OK | os.X_OK):
+        raise ValueError(f"{what} {path}: the folder {folder} is not writable")
+    return path
+
+
+@contextmanager
+def atomic_write(path: str | os.PathLike, mode: str | None = None, encoding: str = "utf-8") -> Iterator:
+    """Write ``path`` atomically.
+
+    With ``mode`` (``"w"``, ``"wb"``) it yields an open file; without, it yields the temporary
+    :class:`Path` for writers that take a file name (``Dataset.to_netcdf``, ``fig.savefig``). On
+    leaving the block the file is renamed onto ``path`` (:func:`os.replace`); on an error it is
+    removed and the error goes on.
+    """
+    path = Path(path)
+    tmp = temporary_path(path)
+    try:
+        if mode is None:
+            yield tmp
+        else:
+            kwargs = {} if "b" in mode else {"encoding": encoding}
+            with open(tmp, mode, **kwargs) as fh:
+                yield fh
+        os.replace(tmp, path)
+    finally:
+        if tmp.exists():
+            tmp.unlink()
+
+
+def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
+    """Write ``text`` (a final newline added when missing) to ``path`` atomically; returns the path."""
+    path = Path(path)
+    with atomic_write(path, "w") as fh:
+        fh.write(text if text.endswith("\n") else text + "\n")
+    return path
