@@ -7,6 +7,7 @@ import tomllib
 from functools import lru_cache
 from pathlib import Path
 
+from mmg import coeffile
 from mmg.coefficients import PARAMETERS, Coefficients
 from mmg.ship import Particulars, Ship
 
@@ -61,25 +62,21 @@ def _values(table: dict, path: Path, section: str) -> tuple[dict[str, float], di
 
 
 def read_coefficient_file(path: str | Path, require_all: bool = True) -> tuple[Coefficients, dict]:
-    """Coefficients from a TOML file with a ``[coefficients]`` table; returns (coefficients, metadata).
+    """Coefficients from a coefficient file (:mod:`mmg.coeffile`); returns (coefficients, metadata).
 
     With ``require_all`` every MMG parameter (:data:`mmg.coefficients.PARAMETERS`) must be present.
+    The metadata holds the header keys, the provenance tables and ``sources``
+    (:meth:`mmg.coeffile.CoefficientFile.metadata`).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"coefficient file {path} does not exist")
-    doc = _read_toml(path)
-    if "coefficients" not in doc:
-        raise ValueError(f"{path}: no [coefficients] table")
-    values, sources = _values(doc["coefficients"], path, "coefficients")
+    cf = coeffile.read(path)
+    values = cf.values
     if require_all:
         missing = [p for p in PARAMETERS if p not in values]
         if missing:
-            raise ValueError(f"{path}: missing coefficients {', '.join(missing)} (an MMG set needs all of: {', '.join(PARAMETERS)})")
+            raise ValueError(f"{path}: missing coefficients {', '.join(missing)} "
+                             f"(an MMG set needs all of: {', '.join(PARAMETERS)})")
     names = [p for p in PARAMETERS if p in values] + [p for p in values if p not in PARAMETERS]
-    meta = {k: v for k, v in doc.items() if k != "coefficients"}
-    meta["sources"] = sources
-    return Coefficients.from_mapping(values, names), meta
+    return Coefficients.from_mapping(values, names), cf.metadata()
 
 
 @lru_cache(maxsize=None)

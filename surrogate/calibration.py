@@ -44,7 +44,6 @@ correlations, and ``drift`` = (posterior - prior) / prior std per parameter.
 from __future__ import annotations
 
 import math
-import os
 from dataclasses import dataclass, field, replace
 from pathlib import Path
 
@@ -52,6 +51,7 @@ import numpy as np
 import pandas as pd
 import xarray as xr
 
+from mmg import coeffile
 from mmg.coefficients import Coefficients
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
@@ -829,55 +829,39 @@ def predict(ship: Ship, result: CalibrationResult, runs, names=None, n_samples: 
 # --- the calibrated set on disk, and the report the command line prints ------------------------
 
 
-def _toml_string(text: str) -> str:
-    return '"' + str(text).replace("\\", "\\\\").replace('"', '\\"').replace("\n", " ") + '"'
-
-
-def _toml_number(value: float) -> str:
-    value = float(value)
-    if not math.isfinite(value):
-        raise ValueError(f"cannot write a non-finite number ({value}) to a coefficient file")
-    return repr(value)
-
-
 def write_calibrated_set(path, result: CalibrationResult, *, name: str, description: str, prior_set: str,
-                         fit_runs, seed: int | None) -> Path:
-    """Write the calibrated set as TOML readable by :func:`mmg.datasets.read_coefficient_file`, atomically."""
-    path = Path(path)
+                         fit_runs, seed: int | None, ship: str | None = None) -> Path:
+    """Write the calibrated set as a coefficient file (:mod:`mmg.coeffile`), atomically.
+
+    The Laplace posterior over the calibrated parameters is the file's ``[covariance]`` (so
+    ``mmguq montecarlo --from`` samples it); ``[calibration]`` records the runs, the prior and the
+    conditioning.
+    """
     std = result.std
-    lines = [f"name = {_toml_string(name)}", f"description = {_toml_string(description)}", 'system = "prime-II"', "",
-             "[coefficients]"]
     calibrated = set(result.parameters)
     runs = ", ".join(fit_runs)
-    for n, v in result.coefficients().to_dict().items():
+    sources = {}
+    for n in result.coefficients().names:
         if n in calibrated:
-            source = (f"calibrated on free-running runs {runs} (Laplace posterior std {std[n]:.4g}); prior {prior_set} "
-                      f"{result.prior_mean[result.parameters.index(n)]:.6g} +- {result.prior_std[n]:.4g}")
+            sources[n] = (f"calibrated on free-running runs {runs} (Laplace posterior std {std[n]:.4g}); prior "
+                          f"{prior_set} {result.prior_mean[result.parameters.index(n)]:.6g} +- {result.prior_std[n]:.4g}")
         else:
-            source = f"prior: {prior_set}"
-        lines.append(f"{n} = {{ value = {_toml_number(v)}, source = {_toml_string(source)} }}")
+            sources[n] = f"prior: {prior_set}"
     corr = result.correlation
-    lines += ["", "[calibration]", f"fit_runs = [{', '.join(_toml_string(r) for r in fit_runs)}]",
-              f"parameters = [{', '.join(_toml_string(p) for p in result.parameters)}]",
-              f"prior_set = {_toml_string(prior_set)}",
-              f"seed = {-1 if seed is None else int(seed)}",
-              f"condition_number = {_toml_number(result.condition_number)}",
-              f"condition_number_regularised = {_toml_number(result.condition_number_regularised)}",
-              f"converged = {'true' if result.converged else 'false'}",
-              "", "[calibration.posterior_std]"]
-    lines += [f"{n} = {_toml_number(std[n])}" for n in result.parameters]
-    lines += ["", "[calibration.prior_std]"]
-    lines += [f"{n} = {_toml_number(result.prior_std[n])}" for n in result.parameters]
-    lines += ["", "[calibration.correlation]"]
-    lines += [f"{n} = [{', '.join(_toml_number(x) for x in corr.loc[n])}]" for n in result.parameters]
-    tmp = path.with_name(f".{path.name}.tmp-{os.getpid()}")
-    try:
-        tmp.write_text("\n".join(lines) + "\n")
-        os.replace(tmp, path)
-    finally:
-        if tmp.exists():
-            tmp.unlink()
-    return path
+    calibration = {
+        "fit_runs": list(fit_runs), "parameters": list(result.parameters), "prior_set": prior_set,
+        "seed": -1 if seed is None else int(seed), "condition_number": float(result.condition_number),
+        "condition_number_regularised": float(result.condition_number_regularised), "converged": bool(result.converged),
+        "posterior_std": {n: float(std[n]) for n in result.parameters},
+        "prior_std": {n: float(result.prior_std[n]) for n in result.parameters},
+        "correlation": {n: [float(x) for x in corr.loc[n]] for n in result.parameters},
+    }
+    cf = coeffile.CoefficientFile(
+        coefficients=result.coefficients(), name=name, description=description, ship=ship, sources=sources,
+        status={n: "calibrated" if n in calibrated else "prior" for n in sources},
+        std={n: float(std[n]) for n in result.parameters},
+        covariance=(tuple(result.parameters), np.asarray(result.covariance)), tables={"calibration": calibration})
+    return coeffile.write(path, cf)
 
 
 def _resolve_run(directory: Path, name: str) -> Path:
@@ -950,6 +934,7 @@ def run_calibration(free_running_dir, fit_runs, predict_runs, parameters=None, o
     if out is not None:
         path = write_calibrated_set(
             out, result, name=f"{ship.name}-calibrated", prior_set=ship.coefficient_set, fit_runs=fit_runs, seed=seed,
+            ship=ship.name,
             description=(f"{ship.coefficient_set} with {', '.join(parameters)} calibrated on free-running runs "
                          f"{', '.join(fit_runs)} ({free_running_dir})"))
         report["out"] = str(path)

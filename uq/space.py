@@ -31,7 +31,6 @@ which case holds.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterable, Mapping
@@ -39,6 +38,7 @@ from typing import Iterable, Mapping
 import numpy as np
 from scipy.special import ndtri
 
+from mmg import coeffile
 from mmg.coefficients import GROUPS, Coefficients
 
 KINDS = ("uniform", "normal", "mvnormal", "ensemble")
@@ -383,77 +383,54 @@ class ParameterSpace:
         ``std`` entries (independent normals) or a ``[bounds]`` table (``names``, ``lower``,
         ``upper``: uniform). Coefficients the file lacks come from ``base`` (e.g. the ship's set).
         """
-        from mmg.datasets import read_coefficient_file
+        cf = coeffile.read(path)
+        return cls.from_coefficient_file(cf, base=base, spread=spread, kind=kind, source=str(path))
 
-        path = Path(path)
-        coef, _ = read_coefficient_file(path, require_all=False)
+    @classmethod
+    def from_coefficient_file(cls, cf: coeffile.CoefficientFile, base: Coefficients | None = None, spread=None,
+                              kind: str = "uniform", source: str = "") -> "ParameterSpace":
+        """The space of a read coefficient file (:meth:`from_file`; ``source``, its path, names it)."""
+        coef = cf.coefficients
         if base is not None:
             coef = base.replace(**coef.to_dict())
         if spread is not None:
             return cls.from_spread(coef, spread, kind=kind)
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-
-        def table(name, *keys):
-            entry = doc[name]
-            missing = [k for k in keys if k not in entry]
-            if missing:
-                raise ValueError(f"{path}: [{name}] needs {', '.join(keys)} (missing {', '.join(missing)})")
-            return [entry[k] for k in keys]
-
-        source = f" from {path.name}"
-        if "covariance" in doc:
-            names, matrix = table("covariance", "names", "matrix")
-            return cls.from_normal(coef, np.asarray(matrix, dtype=float), tuple(names), base=coef,
-                                   description="multivariate normal" + source)
-        if "ensemble" in doc:
-            names, members = table("ensemble", "names", "members")
-            members = Coefficients(tuple(names), np.asarray(members, dtype=float))
-            return cls.from_ensemble(members, base=coef, names=members.names, description="ensemble" + source)
-        if "bounds" in doc:
-            names, lower, upper = table("bounds", "names", "lower", "upper")
+        label = source or "the coefficient file"
+        source = f" from {Path(source).name}" if source else ""
+        if cf.covariance is not None:
+            names, matrix = cf.covariance
+            return cls.from_normal(coef, matrix, tuple(names), base=coef, description="multivariate normal" + source)
+        if cf.ensemble is not None:
+            return cls.from_ensemble(cf.ensemble, base=coef, names=cf.ensemble.names, description="ensemble" + source)
+        if cf.bounds is not None:
+            names, lower, upper = cf.bounds
             return cls(coef, tuple(names), "uniform", lower=lower, upper=upper, description="uniform" + source)
-        stds = {k: float(v["std"]) for k, v in doc["coefficients"].items() if isinstance(v, dict) and "std" in v}
-        if stds:
-            names = tuple(n for n in coef.names if n in stds)
+        if cf.std:
+            names = tuple(n for n in coef.names if n in cf.std)
             return cls(coef, names, "normal", mean=np.array([coef.column(n)[0] for n in names]),
-                       std=np.array([stds[n] for n in names]), description="independent normals" + source)
+                       std=np.array([cf.std[n] for n in names]), description="independent normals" + source)
         raise ValueError(
-            f"{path} holds no uncertainty ([covariance], [ensemble], [bounds] or std entries): "
-            "give a spread (e.g. --spread 10%)"
+            f"{label} holds no uncertainty ([covariance], [ensemble], [bounds] "
+            "or std entries): give a spread (e.g. --spread 10%)"
         )
 
-    def to_file(self, path) -> Path:
-        """Write the space as a coefficients TOML file that :meth:`from_file` reads back."""
-        path = Path(path)
-
-        def number(x):
-            return repr(float(x))
-
-        def vector(values):
-            return "[" + ", ".join(number(v) for v in values) + "]"
-
-        def matrix(rows):
-            return "[\n" + "".join(f"  {vector(r)},\n" for r in rows) + "]"
-
-        names = "[" + ", ".join(f'"{n}"' for n in self.names) + "]"
+    def to_coefficient_file(self, ship: str | None = None) -> coeffile.CoefficientFile:
+        """The space as a coefficient file (:mod:`mmg.coeffile`) that :meth:`from_coefficient_file` reads back."""
         centre = dict(zip(self.names, self.mean)) if self.mean is not None else {}
-        lines = [f"# parameter space ({self.kind}): {self.description}", "", "[coefficients]"]
-        for n, v in zip(self.base.names, self.base.values[0]):
-            if self.kind == "normal" and n in self.names:
-                lines.append(f"{n} = {{ value = {number(centre[n])}, std = {number(self.std[self.names.index(n)])} }}")
-            else:
-                lines.append(f"{n} = {number(centre.get(n, v) if self.kind == 'mvnormal' else v)}")
-        if self.kind == "mvnormal":
-            lines += ["", "[covariance]", f"names = {names}", f"matrix = {matrix(self.cov)}"]
-        elif self.kind == "ensemble":
-            lines += ["", "[ensemble]", f"names = {names}", f"members = {matrix(self.members)}"]
-        elif self.kind == "uniform":
-            lines += ["", "[bounds]", f"names = {names}", f"lower = {vector(self.lower)}", f"upper = {vector(self.upper)}"]
-        tmp = path.with_name(f".{path.name}.tmp")
-        tmp.write_text("\n".join(lines) + "\n")
-        tmp.replace(path)
-        return path
+        values = self.base.to_dict()
+        if self.kind in ("normal", "mvnormal"):
+            values.update({n: float(v) for n, v in centre.items()})
+        std = {n: float(s) for n, s in zip(self.names, self.std)} if self.kind == "normal" else {}
+        return coeffile.CoefficientFile(
+            coefficients=Coefficients.from_mapping(values, self.base.names), name=f"parameter-space-{self.kind}",
+            description=f"parameter space ({self.kind}): {self.description}", ship=ship, std=std,
+            covariance=(self.names, np.asarray(self.cov)) if self.kind == "mvnormal" else None,
+            ensemble=Coefficients(self.names, self.members) if self.kind == "ensemble" else None,
+            bounds=(self.names, self.lower, self.upper) if self.kind == "uniform" else None)
+
+    def to_file(self, path, ship: str | None = None) -> Path:
+        """Write the space as a coefficient file that :meth:`from_file` reads back (atomically)."""
+        return coeffile.write(path, self.to_coefficient_file(ship))
 
     # --- properties -----------------------------------------------------------------------
 

@@ -1,0 +1,355 @@
+"""Coefficient files: one TOML format for shipped, identified and calibrated sets and parameter spaces.
+
+Every reader and writer of coefficient files goes through this module. A file holds::
+
+    name = "identified-lsq"            # the set's name
+    description = "..."
+    system = "prime-II"
+    ship = "kvlcc2-l7"                 # the ship the set belongs to (optional)
+    model = "abkowitz"                 # only for a non-MMG set; other top-level keys are kept as header
+
+    [coefficients]                     # name = value, or name = { value, source, status, std, ... }
+    Y_v = { value = -0.3025, source = "identified by LeastSquares ...", status = "identified", std = 0.0058 }
+
+    [covariance]                       # optional: a multivariate normal over some coefficients
+    names = ["Y_v", "N_r"]
+    matrix = [[...], [...]]
+
+    [ensemble]                         # optional: members (bootstrap refits, ANN members, posterior draws)
+    names = [...]
+    members = [[...], ...]
+
+    [bounds]                           # optional: a uniform box (names, lower, upper)
+
+    [discrepancy]                      # optional: model-form standard deviation per index, from cross-validation
+    overshoot_deg = 1.2
+
+    [identification] / [calibration] / [space] ...   # provenance tables, kept as they are
+
+The uncertainty a reader uses is, in this order: ``[covariance]``, ``[ensemble]``, ``[bounds]``,
+the ``std`` entries. A calibrated set writes its posterior as ``[covariance]``; older calibrated
+files with only ``[calibration.posterior_std]`` and ``[calibration.correlation]`` are read back
+into one. Coefficient names are checked against the set's model (MMG or Abkowitz): a name the
+model does not know is an error that suggests the nearest known names.
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import math
+import tomllib
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+from typing import Mapping
+
+import numpy as np
+
+from mmg.coefficients import PARAMETERS, Coefficients
+from mmg.fileio import write_text_atomic
+
+#: Tables with a meaning of their own; every other table is provenance, kept as read.
+STRUCTURED = ("coefficients", "covariance", "ensemble", "bounds", "discrepancy")
+_TOP = ("name", "description", "system", "ship")
+_ENTRY_KEYS = ("value", "source", "status", "std")
+
+
+class CoefficientFileError(ValueError):
+    """A coefficient file that cannot be read or written; the message names the file and the entry."""
+
+
+@dataclass(frozen=True)
+class CoefficientFile:
+    """The content of one coefficient file (module docstring).
+
+    ``coefficients`` is one set (a batch of one) in file order; ``covariance`` is
+    ``(names, matrix)``; ``ensemble`` a :class:`Coefficients` batch; ``bounds`` is
+    ``(names, lower, upper)``; ``extra`` holds other per-coefficient keys (``meaning``, ...);
+    ``header`` other top-level keys; ``tables`` the provenance tables.
+    """
+
+    coefficients: Coefficients
+    name: str = ""
+    description: str = ""
+    system: str = "prime-II"
+    ship: str | None = None
+    sources: Mapping[str, str] = field(default_factory=dict)
+    status: Mapping[str, str] = field(default_factory=dict)
+    std: Mapping[str, float] = field(default_factory=dict)
+    covariance: tuple[tuple[str, ...], np.ndarray] | None = None
+    ensemble: Coefficients | None = None
+    bounds: tuple[tuple[str, ...], np.ndarray, np.ndarray] | None = None
+    discrepancy: Mapping[str, float] = field(default_factory=dict)
+    extra: Mapping[str, Mapping] = field(default_factory=dict)
+    header: Mapping[str, object] = field(default_factory=dict)
+    tables: Mapping[str, Mapping] = field(default_factory=dict)
+
+    @property
+    def model(self) -> str:
+        return str(self.header.get("model", "mmg"))
+
+    @property
+    def values(self) -> dict[str, float]:
+        return self.coefficients.to_dict()
+
+    @property
+    def uncertainty(self) -> str | None:
+        """Which uncertainty a reader uses: ``covariance``, ``ensemble``, ``bounds``, ``std`` or None."""
+        for kind, present in (("covariance", self.covariance), ("ensemble", self.ensemble),
+                              ("bounds", self.bounds), ("std", self.std)):
+            if present is not None and (kind != "std" or len(present)):
+                return kind
+        return None
+
+    def metadata(self) -> dict:
+        """Everything but the coefficient values, as plain data (header keys, tables, ``sources``)."""
+        meta = {"name": self.name, "description": self.description, "system": self.system, **self.header}
+        if self.ship is not None:
+            meta["ship"] = self.ship
+        meta.update({k: dict(v) for k, v in self.tables.items()})
+        if self.discrepancy:
+            meta["discrepancy"] = dict(self.discrepancy)
+        meta["sources"] = dict(self.sources)
+        return meta
+
+    def with_(self, **changes) -> "CoefficientFile":
+        """A copy with some fields changed (:func:`dataclasses.replace`)."""
+        return replace(self, **changes)
+
+
+# --- names -------------------------------------------------------------------------------------
+
+
+def known_names(model: str) -> tuple[str, ...] | None:
+    """The coefficient names a model's file may hold (None: not checked)."""
+    if model == "mmg":
+        return PARAMETERS
+    if model == "abkowitz":
+        from mmg.abkowitz import ABKOWITZ_PARAMETERS, ASYMMETRY_TERMS
+
+        return tuple(ABKOWITZ_PARAMETERS) + tuple(ASYMMETRY_TERMS)
+    return None
+
+
+def check_names(names, model: str, where: str) -> None:
+    """Raise :class:`CoefficientFileError` for names ``model`` does not know, with the nearest known ones."""
+    known = known_names(model)
+    if known is None:
+        return
+    unknown = [n for n in names if n not in known]
+    if unknown:
+        hints = []
+        for n in unknown:
+            near = difflib.get_close_matches(n, known, n=3, cutoff=0.5)
+            hints.append(f"{n!r} (did you mean {', '.join(near)}?)" if near else repr(n))
+        label = {"mmg": "an MMG", "abkowitz": "an Abkowitz"}[model]
+        raise CoefficientFileError(
+            f"{where}: unknown coefficient name{'s' if len(unknown) > 1 else ''} {', '.join(hints)} "
+            f"for {label} set (known: {', '.join(known)})")
+
+
+# --- reading -----------------------------------------------------------------------------------
+
+
+def _number(raw, where: str) -> float:
+    if isinstance(raw, bool) or not isinstance(raw, (int, float)) or not math.isfinite(raw):
+        raise CoefficientFileError(f"{where} must be a finite number, got {raw!r}")
+    return float(raw)
+
+
+def _table(doc: dict, name: str, keys, where: str) -> list:
+    entry = doc[name]
+    if not isinstance(entry, dict):
+        raise CoefficientFileError(f"{where}: [{name}] must be a table")
+    missing = [k for k in keys if k not in entry]
+    if missing:
+        raise CoefficientFileError(f"{where}: [{name}] needs {', '.join(keys)} (missing {', '.join(missing)})")
+    return [entry[k] for k in keys]
+
+
+def _matrix(rows, shape, where: str) -> np.ndarray:
+    try:
+        m = np.asarray(rows, dtype=float)
+    except (TypeError, ValueError):
+        raise CoefficientFileError(f"{where} must be a numeric matrix") from None
+    if m.shape != shape:
+        raise CoefficientFileError(f"{where} must have shape {shape}, got {m.shape}")
+    if not np.all(np.isfinite(m)):
+        raise CoefficientFileError(f"{where} holds non-finite numbers")
+    return m
+
+
+def parse(doc: dict, where: str = "coefficient file") -> CoefficientFile:
+    """A :class:`CoefficientFile` from a parsed TOML document (``where`` names it in errors)."""
+    if "coefficients" not in doc or not isinstance(doc["coefficients"], dict):
+        raise CoefficientFileError(f"{where}: no [coefficients] table")
+    header = {k: v for k, v in doc.items() if k not in _TOP and not isinstance(v, dict)}
+    model = str(header.get("model", "mmg"))
+    values, sources, status, std, extra = {}, {}, {}, {}, {}
+    for name, entry in doc["coefficients"].items():
+        at = f"{where}: [coefficients] {name}"
+        if isinstance(entry, dict):
+            values[name] = _number(entry.get("value"), at)
+            if "source" in entry:
+                sources[name] = str(entry["source"])
+            if "status" in entry:
+                status[name] = str(entry["status"])
+            if "std" in entry:
+                std[name] = _number(entry["std"], at + " std")
+            rest = {k: v for k, v in entry.items() if k not in _ENTRY_KEYS}
+            if rest:
+                extra[name] = rest
+        else:
+            values[name] = _number(entry, at)
+    check_names(values, model, where)
+    coefficients = Coefficients.from_mapping(values)
+    tables = {k: v for k, v in doc.items() if isinstance(v, dict) and k not in STRUCTURED}
+    covariance = ensemble = bounds = None
+    if "covariance" in doc:
+        names, matrix = _table(doc, "covariance", ("names", "matrix"), where)
+        names = tuple(str(n) for n in names)
+        check_names(names, model, f"{where}: [covariance]")
+        covariance = (names, _matrix(matrix, (len(names), len(names)), f"{where}: [covariance] matrix"))
+    elif "calibration" in tables and "posterior_std" in tables["calibration"]:
+        covariance = _legacy_posterior(tables["calibration"], where)
+    if "ensemble" in doc:
+        names, members = _table(doc, "ensemble", ("names", "members"), where)
+        names = tuple(str(n) for n in names)
+        check_names(names, model, f"{where}: [ensemble]")
+        m = _matrix(members, (len(members), len(names)), f"{where}: [ensemble] members")
+        ensemble = Coefficients(names, m)
+    if "bounds" in doc:
+        names, lower, upper = _table(doc, "bounds", ("names", "lower", "upper"), where)
+        names = tuple(str(n) for n in names)
+        check_names(names, model, f"{where}: [bounds]")
+        lo = _matrix(lower, (len(names),), f"{where}: [bounds] lower")
+        hi = _matrix(upper, (len(names),), f"{where}: [bounds] upper")
+        bounds = (names, lo, hi)
+    discrepancy = {}
+    for k, v in doc.get("discrepancy", {}).items():
+        discrepancy[str(k)] = _number(v, f"{where}: [discrepancy] {k}")
+    ship = doc.get("ship")
+    if ship is None:
+        for section in ("identification", "calibration"):
+            if isinstance(doc.get(section), dict) and doc[section].get("ship"):
+                ship = doc[section]["ship"]
+                break
+    return CoefficientFile(
+        coefficients=coefficients, name=str(doc.get("name", "")), description=str(doc.get("description", "")),
+        system=str(doc.get("system", "prime-II")), ship=None if ship is None else str(ship),
+        sources=sources, status=status, std=std, covariance=covariance, ensemble=ensemble, bounds=bounds,
+        discrepancy=discrepancy, extra=extra, header=header, tables=tables)
+
+
+def _legacy_posterior(cal: dict, where: str):
+    """``(names, covariance)`` from a calibrated file's ``posterior_std`` and ``correlation`` tables."""
+    std = {str(k): _number(v, f"{where}: [calibration.posterior_std] {k}") for k, v in cal["posterior_std"].items()}
+    names = tuple(std)
+    s = np.array([std[n] for n in names])
+    corr = cal.get("correlation")
+    if isinstance(corr, dict) and all(n in corr for n in names):
+        c = _matrix([corr[n] for n in names], (len(names), len(names)), f"{where}: [calibration.correlation]")
+    else:
+        c = np.eye(len(names))
+    return names, c * np.outer(s, s)
+
+
+def read(path: str | Path) -> CoefficientFile:
+    """Read a coefficient file; errors name the file and the entry."""
+    path = Path(path)
+    if path.is_dir():
+        raise CoefficientFileError(f"coefficient file {path} is a folder; expected a .toml file")
+    if not path.is_file():
+        raise FileNotFoundError(f"coefficient file {path} does not exist")
+    try:
+        with open(path, "rb") as fh:
+            doc = tomllib.load(fh)
+    except tomllib.TOMLDecodeError as exc:
+        raise CoefficientFileError(f"{path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise CoefficientFileError(f"{path}: not a text file (expected a TOML coefficient file)") from None
+    return parse(doc, str(path))
+
+
+# --- writing -----------------------------------------------------------------------------------
+
+
+def toml_value(value) -> str:
+    """One TOML value: numbers (non-finite as nan/inf), booleans, strings, arrays, None as ""."""
+    if isinstance(value, (bool, np.bool_)):
+        return "true" if value else "false"
+    if isinstance(value, (int, np.integer)):
+        return str(int(value))
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        if math.isnan(v):
+            return "nan"
+        if math.isinf(v):
+            return "inf" if v > 0 else "-inf"
+        return repr(v)
+    if isinstance(value, (list, tuple, np.ndarray)):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    if value is None:
+        return '""'
+    return json.dumps(str(value), ensure_ascii=False)
+
+
+def _key(name: str) -> str:
+    return name if name.replace("_", "").replace("-", "").isalnum() else json.dumps(name)
+
+
+def _matrix_lines(key: str, rows) -> list[str]:
+    return [f"{key} = ["] + [f"  {toml_value(list(r))}," for r in rows] + ["]"]
+
+
+def _table_lines(title: str, table: Mapping) -> list[str]:
+    scalars = [(k, v) for k, v in table.items() if not isinstance(v, Mapping)]
+    subs = [(k, v) for k, v in table.items() if isinstance(v, Mapping)]
+    lines = ["", f"[{title}]"] + [f"{_key(k)} = {toml_value(v)}" for k, v in scalars]
+    for k, v in subs:
+        lines += _table_lines(f"{title}.{_key(k)}", v)
+    return lines
+
+
+def dumps(cf: CoefficientFile) -> str:
+    """The TOML text of a coefficient file (module docstring); coefficient values must be finite."""
+    lines = [f"name = {toml_value(cf.name)}", f"description = {toml_value(cf.description)}",
+             f"system = {toml_value(cf.system)}"]
+    if cf.ship is not None:
+        lines.append(f"ship = {toml_value(cf.ship)}")
+    lines += [f"{_key(k)} = {toml_value(v)}" for k, v in cf.header.items()]
+    lines += ["", "[coefficients]"]
+    for name, value in cf.values.items():
+        if not math.isfinite(value):
+            raise CoefficientFileError(f"cannot write coefficient {name} = {value}: values must be finite")
+        entry = {"value": value}
+        for key, table in (("source", cf.sources), ("status", cf.status), ("std", cf.std)):
+            if name in table:
+                entry[key] = table[name]
+        entry.update(cf.extra.get(name, {}))
+        if len(entry) == 1:
+            lines.append(f"{_key(name)} = {toml_value(value)}")
+        else:
+            lines.append(f"{_key(name)} = {{ " + ", ".join(f"{k} = {toml_value(v)}" for k, v in entry.items()) + " }")
+    if cf.covariance is not None:
+        names, matrix = cf.covariance
+        lines += ["", "[covariance]", f"names = {toml_value(list(names))}", *_matrix_lines("matrix", matrix)]
+    if cf.ensemble is not None:
+        lines += ["", "[ensemble]", f"names = {toml_value(list(cf.ensemble.names))}",
+                  *_matrix_lines("members", cf.ensemble.values)]
+    if cf.bounds is not None:
+        names, lower, upper = cf.bounds
+        lines += ["", "[bounds]", f"names = {toml_value(list(names))}", f"lower = {toml_value(list(lower))}",
+                  f"upper = {toml_value(list(upper))}"]
+    if cf.discrepancy:
+        lines += _table_lines("discrepancy", cf.discrepancy)
+    for title, table in cf.tables.items():
+        lines += _table_lines(_key(title), table)
+    return "\n".join(lines) + "\n"
+
+
+def write(path: str | Path, cf: CoefficientFile) -> Path:
+    """Write ``cf`` to ``path`` atomically, after checking that the text reads back; returns the path."""
+    text = dumps(cf)
+    parse(tomllib.loads(text), str(path))  # never leave a file the readers cannot parse
+    return write_text_atomic(path, text)
