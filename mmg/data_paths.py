@@ -18,6 +18,10 @@ ENVIRONMENT_VARIABLE = "MMGUQ_DATA"
 MARIN_RUNS = ("tc_35", "tc_-35", "zz_20", "zz_-20")
 """The SIMMAN 2008 MARIN free-running runs of KVLCC2 (SIMMAN rudder sign: tc_35 turns to port)."""
 
+HSVA_RUNS = ("hsva_05_01", "hsva_10_01", "hsva_10_05", "hsva_15_01", "hsva_15_05", "hsva_20_05", "hsva_25_05",
+             "hsva_30_05", "hsva_35_05")
+"""The SIMMAN 2008 HSVA free-running zig-zags of KVLCC2 (``hsva_<a>_<b>``: a/b zig-zag, first to starboard)."""
+
 
 def data_dir() -> Path:
     """The measured-data folder: ``$MMGUQ_DATA``, else ``./../shared/data``, else next to the checkout."""
@@ -35,3 +39,16 @@ def marin_run_path(name: str) -> Path:
     if name not in MARIN_RUNS:
         raise ValueError(f"unknown MARIN free-running run {name!r} (expected one of: {', '.join(MARIN_RUNS)})")
     return data_dir() / "kvlcc2" / "free_running" / f"MARIN_FREE_KVLCC2_{name}_m.dat"
+
+
+def hsva_run_path(name: str) -> Path:
+    """Path of an HSVA free-running file, e.g. ``hsva_run_path("hsva_10_05")`` (the file need not exist)."""
+    if name not in HSVA_RUNS:
+        raise ValueError(f"unknown HSVA free-running run {name!r} (expected one of: {', '.join(HSVA_RUNS)})")
+    a, b = name.split("_")[1:]
+    return data_dir() / "kvlcc2" / "free_running_hsva" / f"HSVA_CPMC_KVLCC2_Z_{a}_{b}.dat"
+
+
+def run_path(name: str) -> Path:
+    """Path of a named measured run (MARIN or HSVA)."""
+    return hsva_run_path(name) if name in HSVA_RUNS else marin_run_path(name)

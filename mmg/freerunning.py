@@ -34,7 +34,17 @@ MARIN (SIMMAN 2008) files, :func:`read_marin`
     ``Lpp``, ``scale`` (full-scale length / this run's length, as :attr:`mmg.ship.Particulars.scale`:
     1 for the ship, 45.714 with ``model_scale=True``), ``model_scale_ratio``, ``source`` (the file).
 
-CSV runs, :func:`read_csv_run` and :func:`write_csv_run`; :func:`read_run` picks the reader by suffix
+HSVA (SIMMAN 2008) files, :func:`read_hsva`
+    Nine zig-zags of the KVLCC2 model (1:45.714, Lpp 7.000 m), ``HSVA_CPMC_KVLCC2_Z_<a>_<b>.dat``:
+    four text lines in cp1252 (the third names the manoeuvre, e.g. ``Z10°/5°``), then 12
+    whitespace-separated columns every 0.05 s at MODEL scale: time [s], x0, y0 [m] (earth-fixed,
+    midship, y to starboard), psi [deg] (positive to starboard), dx0/dt, dy0/dt [m/s] (earth-fixed),
+    r [deg/s], an unused channel, delta [deg] (SIMMAN sign: positive steers to port, so negated),
+    n [rps], thrust [N], torque [N m] (REFERENCE §3b: the HSVA report's "full scale, 13 channels" is
+    wrong for these files). The angles come from the title line and must agree with the file name.
+    Attributes as for MARIN runs, with ``facility = "HSVA"``, ``scale`` 45.714 (model scale).
+
+CSV runs, :func:`read_csv_run` and :func:`write_csv_run`; :func:`read_run` recognises every format by content
     Any measured run, in the MMG sign convention (x along the approach course, y to starboard,
     psi and r clockwise from above, delta > 0 turns to starboard), midship values::
 
@@ -63,7 +73,7 @@ import numpy as np
 import xarray as xr
 
 from mmg.fileio import atomic_write
-from mmg.data_paths import MARIN_RUNS, data_dir, marin_run_path
+from mmg.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir, hsva_run_path, marin_run_path
 from mmg.indices import approach_speed, execute_time
 from mmg.trajectory import make_trajectory
 
@@ -217,6 +227,82 @@ def read_marin(
     })
 
 
+# --- HSVA ----------------------------------------------------------------------------------------
+
+HSVA_COLUMNS = ("t", "x0", "y0", "psi", "dx0/dt", "dy0/dt", "r", "unused", "delta", "n", "thrust", "torque")
+HSVA_HEADER_LINES = 4
+HSVA_LPP = 7.0
+_HSVA_TITLE = re.compile(r"Z\s*(?P<rudder>\d+(?:\.\d+)?)\s*°?\s*/\s*(?P<heading>\d+(?:\.\d+)?)\s*°?")
+_HSVA_NAME = re.compile(r"_Z_(?P<rudder>\d+)_(?P<heading>\d+)\.dat$", re.IGNORECASE)
+
+
+def _decode(path: Path, encoding: str, what: str) -> list[str]:
+    try:
+        raw = path.read_bytes()
+    except FileNotFoundError:
+        raise FileNotFoundError(
+            f"{what} not found: {path} (data directory: {data_dir()}; set MMGUQ_DATA to change it)") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path} is a folder; expected a {what}") from None
+    try:
+        return raw.decode(encoding).splitlines()
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file ({what}; byte {exc.start} is not {encoding})") from None
+
+
+def read_hsva(path_or_run, *, lpp: float = HSVA_LPP, scale: float = MARIN_SCALE) -> xr.Dataset:
+    """An HSVA SIMMAN free-running file (or run name such as ``"hsva_10_05"``) as a one-sample trajectory.
+
+    The files are at model scale (``lpp`` 7.0 m, ``scale`` 45.714 to full scale); nothing is scaled.
+    """
+    path = hsva_run_path(path_or_run) if isinstance(path_or_run, str) and path_or_run in HSVA_RUNS else Path(path_or_run)
+    lines = _decode(path, "cp1252", "HSVA free-running file")
+    title = " ".join(lines[:HSVA_HEADER_LINES])
+    match = _HSVA_TITLE.search(title)
+    if len(lines) <= HSVA_HEADER_LINES or not match:
+        raise ValueError(f"{path}: not an HSVA zig-zag file (expected {HSVA_HEADER_LINES} text lines naming the "
+                         "manoeuvre, e.g. 'Z10°/5°', then 12 whitespace-separated columns)")
+    rudder, heading = float(match["rudder"]), float(match["heading"])
+    named = _HSVA_NAME.search(path.name)
+    if named and (float(named["rudder"]), float(named["heading"])) != (rudder, heading):
+        raise ValueError(f"{path}: the title says Z{rudder:g}/{heading:g} but the file name says "
+                         f"Z{named['rudder']}/{named['heading']}")
+    rows = [" ".join(line.split()) for line in lines[HSVA_HEADER_LINES:]]
+    table = _parse_rows(path, rows, HSVA_HEADER_LINES + 1, " ", HSVA_COLUMNS)
+    column = dict(zip(HSVA_COLUMNS, table.T))
+    psi = np.unwrap(np.radians(column["psi"]))
+    cos, sin = np.cos(psi), np.sin(psi)
+    data = {
+        "u": column["dx0/dt"] * cos + column["dy0/dt"] * sin,
+        "v": -column["dx0/dt"] * sin + column["dy0/dt"] * cos,
+        "r": np.radians(column["r"]),
+        "x": column["x0"],
+        "y": column["y0"],
+        "psi": psi,
+        "delta": -np.radians(column["delta"]),  # SIMMAN: delta > 0 steers to port
+        "n_P": column["n"],
+    }
+    ds = make_trajectory(column["t"], data, attrs={"ship": "KVLCC2", "Lpp": float(lpp)})
+    first = _first_rudder_side(data["delta"])
+    return _finish(ds, {
+        "manoeuvre": "zigzag", "rudder_angle_deg": rudder, "heading_angle_deg": heading, "first_rudder": first,
+        "facility": "HSVA", "source": str(path), "scale": float(scale), "model_scale_ratio": float(scale),
+        "model_Lpp": float(lpp), "time_step": float(np.median(np.diff(column["t"]))), "reference_point": "midship",
+        "sign_convention": "MMG (rudder negated from SIMMAN's)",
+    })
+
+
+def _first_rudder_side(delta: np.ndarray) -> str:
+    moved = np.flatnonzero(np.abs(delta - delta[0]) > math.radians(EXECUTE_SIDE_DEG))
+    if not moved.size:
+        raise ValueError("the rudder never moves: not a zig-zag")
+    return "starboard" if delta[moved[0]] > delta[0] else "port"
+
+
+EXECUTE_SIDE_DEG = 2.0
+"""Rudder travel [deg] from its first value that tells which side the first rudder goes to."""
+
+
 # --- CSV -------------------------------------------------------------------------------------------
 
 
@@ -294,8 +380,36 @@ def write_csv_run(ds: xr.Dataset, path, sample: int = 0) -> None:
         np.savetxt(fh, columns, delimiter=",", fmt="%.15g")
 
 
+def run_format(path) -> str:
+    """The format of a measured-run file, told by its content: ``"marin"``, ``"hsva"`` or ``"csv"``."""
+    path = Path(path)
+    if path.is_dir():
+        raise ValueError(f"{path} is a folder; expected a measured-run file (MARIN or HSVA .dat, or CSV)")
+    if not path.is_file():
+        raise FileNotFoundError(f"measured-run file not found: {path} (data directory: {data_dir()}; "
+                                "set MMGUQ_DATA to change it)")
+    with open(path, "rb") as fh:
+        head = fh.read(4096)
+    if b"\x00" in head:
+        raise ValueError(f"{path}: not a text file (expected a MARIN or HSVA .dat file or a CSV run)")
+    text = head.decode("cp1252", errors="replace").splitlines()
+    if text and text[0].lstrip().startswith("#") or any(line.startswith("time_s") for line in text[:50]):
+        return "csv"
+    if len(text) > HSVA_HEADER_LINES and _HSVA_TITLE.search(" ".join(text[:HSVA_HEADER_LINES])) \
+            and len(text[HSVA_HEADER_LINES].split()) == len(HSVA_COLUMNS):
+        return "hsva"
+    if len(text) > MARIN_HEADER_LINES and len(text[MARIN_HEADER_LINES].split("\t")) == len(MARIN_COLUMNS):
+        return "marin"
+    raise ValueError(f"{path}: unknown measured-run format (expected a MARIN .dat file: 2 text lines, a blank line, "
+                     f"{len(MARIN_COLUMNS)} tab-separated columns; an HSVA .dat file: 4 text lines, "
+                     f"{len(HSVA_COLUMNS)} columns; or a CSV run with the columns {','.join(CSV_COLUMNS)})")
+
+
 def read_run(path, **options) -> xr.Dataset:
-    """A measured run: ``.csv`` files by :func:`read_csv_run`, others (MARIN ``.dat``, run names) by :func:`read_marin`."""
-    if Path(path).suffix.lower() == ".csv":
-        return read_csv_run(path, **options)
-    return read_marin(path, **options)
+    """A measured run by name (``tc_35``, ``hsva_10_05``) or file, its format told by content (:func:`run_format`)."""
+    if isinstance(path, str) and path in MARIN_RUNS:
+        return read_marin(path, **options)
+    if isinstance(path, str) and path in HSVA_RUNS:
+        return read_hsva(path, **options)
+    reader = {"csv": read_csv_run, "hsva": read_hsva, "marin": read_marin}[run_format(path)]
+    return reader(path, **options)
