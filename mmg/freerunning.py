@@ -218,6 +218,7 @@ def read_marin(
     return _finish(ds, {
         **manoeuvre,
         "source": str(path),
+        "facility": "MARIN",
         "scale": float(scale) if model_scale else 1.0,
         "model_scale_ratio": float(scale),
         "model_Lpp": lpp / scale,
@@ -413,3 +414,49 @@ def read_run(path, **options) -> xr.Dataset:
         return read_hsva(path, **options)
     reader = {"csv": read_csv_run, "hsva": read_hsva, "marin": read_marin}[run_format(path)]
     return reader(path, **options)
+
+
+def find_run(name: str, folders=None) -> Path:
+    """A measured run's file: a path, a MARIN or HSVA run name (``tc_35``, ``hsva_10_05``), or a file
+    name inside one of ``folders`` (default: the data directory's MARIN and HSVA folders)."""
+    path = Path(name)
+    if path.is_file():
+        return path
+    from mmg.data_paths import run_path
+
+    folders = [Path(f) for f in folders] if folders else []
+    for folder in folders:
+        if not folder.is_dir():
+            raise FileNotFoundError(f"free-running data folder {folder} does not exist")
+    candidates = [folder / name for folder in folders]
+    if name in MARIN_RUNS:
+        candidates = [folder / f"MARIN_FREE_KVLCC2_{name}_m.dat" for folder in folders] + candidates
+    if name in HSVA_RUNS:
+        a, b = name.split("_")[1:]
+        candidates = [folder / f"HSVA_CPMC_KVLCC2_Z_{a}_{b}.dat" for folder in folders] + candidates
+    candidates += [folder / f"{name}.csv" for folder in folders]
+    if not folders and (name in MARIN_RUNS or name in HSVA_RUNS):
+        candidates.append(run_path(name))
+    for c in candidates:
+        if c.is_file():
+            return c
+    looked = ", ".join(str(f) for f in folders) or str(data_dir())
+    raise FileNotFoundError(f"free-running run {name!r} not found (looked in {looked}; names: "
+                            f"{', '.join(MARIN_RUNS + HSVA_RUNS)}, or a file)")
+
+
+def read_run_for(name: str, Lpp: float, folders=None) -> xr.Dataset:
+    """A measured run (:func:`find_run`) at the scale of a ship of length ``Lpp`` [m]: MARIN files
+    (full scale) are Froude-scaled to the model when ``Lpp`` is the model's; other runs must match."""
+    path = find_run(name, folders)
+    fmt = run_format(path)
+    if fmt == "marin":
+        model = abs(Lpp / (MARIN_LPP_FULL_SCALE / MARIN_SCALE) - 1) < 0.05
+        run = read_marin(path, model_scale=model, scale=MARIN_SCALE)
+    else:
+        run = read_run(path)
+    if abs(float(run.attrs["Lpp"]) / Lpp - 1) > 0.02:
+        raise ValueError(f"{path}: the run is for Lpp {float(run.attrs['Lpp']):g} m but the ship has Lpp {Lpp:g} m "
+                         "(predict it with a ship of its size, e.g. --ship kvlcc2-l7 for the 7 m models)")
+    run.attrs.setdefault("run_name", name)
+    return run

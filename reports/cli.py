@@ -237,14 +237,30 @@ def cmd_report(args) -> int:
 
 
 def cmd_calibrate(args) -> int:
-    from surrogate.calibration import format_report, run_calibration
-
     def names(text):
         return [t.strip() for t in text.split(",") if t.strip()]
 
+    if args.method == "indices":
+        import mmg
+        from reports.calibration import format_index_calibration
+        from surrogate.index_fit import DEFAULT_PRIOR_SCALE, run_index_calibration
+
+        if args.parameters or args.prior_std is not None:
+            raise UsageError("--parameters and --prior-std belong to --method replay; the index fit takes --prior "
+                             "and --prior-scale")
+        report = run_index_calibration(
+            names(args.fit), names(args.predict), ship=mmg.load_ship(args.ship), folders=args.free_running,
+            prior=args.prior, prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
+            out=args.out, seed=args.seed, n_samples=args.samples)
+        print(json.dumps(report, allow_nan=False, default=float) if args.json else format_index_calibration(report))
+        return 0
+    from surrogate.calibration import format_report, run_calibration
+
     from mmg.data_paths import data_dir
 
-    folder = args.free_running if args.free_running is not None else data_dir() / "kvlcc2" / "free_running"
+    if args.free_running and len(args.free_running) > 1:
+        raise UsageError("--method replay reads one --free-running folder")
+    folder = args.free_running[0] if args.free_running else data_dir() / "kvlcc2" / "free_running"
     report = run_calibration(folder, names(args.fit), names(args.predict),
                              parameters=names(args.parameters) if args.parameters else None, out=args.out,
                              seed=args.seed, ship=args.ship, prior_std=args.prior_std, n_samples=args.samples)
@@ -359,13 +375,25 @@ def build_parser() -> argparse.ArgumentParser:
     rep.set_defaults(func=cmd_report)
 
     cal = sub.add_parser("calibrate", help="calibrate coefficients on free-running runs, predict others")
-    cal.add_argument("--free-running", type=Path, default=None,
-                     help="folder of the MARIN runs (default: $MMGUQ_DATA/kvlcc2/free_running)")
-    cal.add_argument("--fit", required=True, help="runs to fit, e.g. tc_35,tc_-35")
+    cal.add_argument("--method", choices=("indices", "replay"), default="indices",
+                     help="indices (default): fit the runs' overshoots, advance and tactical diameter with a "
+                          "cross-validated model-form discrepancy; replay: fit heading, yaw rate and speed of "
+                          "the measured-rudder replays (the earlier method, kept for comparison)")
+    cal.add_argument("--free-running", type=Path, action="append", default=None,
+                     help="folder of measured runs, repeatable (default: $MMGUQ_DATA's MARIN and HSVA folders)")
+    cal.add_argument("--fit", required=True,
+                     help="runs to fit: names (tc_35, zz_-20, hsva_10_05, ...) or files, comma-separated")
     cal.add_argument("--predict", default="", help="runs to predict, e.g. zz_20,zz_-20")
-    cal.add_argument("--parameters", default=None, help="coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
+    cal.add_argument("--prior", default="hmri",
+                     help="indices: the captive prior, hmri (least squares on the HMRI tests), virtual, or a "
+                          "coefficient file with a [covariance] (default: hmri)")
+    cal.add_argument("--prior-scale", type=float, default=None,
+                     help="indices: factor on the prior's standard deviations (default: the cross-validated 3)")
+    cal.add_argument("--parameters", default=None,
+                     help="replay: coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
     cal.add_argument("--ship", default="kvlcc2-l7")
-    cal.add_argument("--prior-std", type=float, default=None, help="relative prior standard deviation (default 0.1)")
+    cal.add_argument("--prior-std", type=float, default=None,
+                     help="replay: relative prior standard deviation (default 0.1)")
     cal.add_argument("--samples", type=int, default=200, help="posterior samples for the prediction bands")
     cal.add_argument("--seed", type=int, default=1)
     cal.add_argument("--out", type=Path, default=None, help="calibrated coefficient set (.toml)")

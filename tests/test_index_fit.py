@@ -1,0 +1,144 @@
+"""Steering procedures and the index fit (mmg.procedure, surrogate.index_fit) on synthetic trials whose
+truth is known: a coefficient set the prior does not hold, and a known reversal delay and heading offset."""
+
+import math
+
+import numpy as np
+import pytest
+
+import mmg
+from mmg.manoeuvres import Turning, ZigZag
+from mmg.procedure import Procedure, TrialZigZag, measure_procedure
+from surrogate.index_fit import (
+    PUBLISHED_UNCERTAINTY, CaptivePrior, facility_procedures, fit_indices, leave_one_out, predict_targets, summarise,
+    target_of,
+)
+
+FINE = 0.01  # s: step and save interval of the synthetic trials, so the rudder's reversal start is resolved
+
+
+def trial(ship, coefficients, manoeuvre, facility="synthetic"):
+    run = mmg.simulate(ship, coefficients, manoeuvre, dt=FINE, save_interval=FINE)
+    run.attrs.update({"U0": ship.particulars.U0, "facility": facility, "execute_time": 0.0,
+                      "source": f"synthetic {manoeuvre.name}"})
+    return run
+
+
+def test_standard_procedure_is_the_standard_zigzag(l7):
+    a = mmg.simulate(l7, None, ZigZag(20, 5, first="port"))
+    b = mmg.simulate(l7, None, Procedure().zigzag(20, 5, first="port"))
+    np.testing.assert_array_equal(a["psi"].values, b["psi"].values)
+
+
+@pytest.mark.parametrize("offset, delay", [(0.4, 0.25), (-0.8, 0.14)])
+def test_a_known_procedure_is_measured_back(l7, offset, delay):
+    """The reversals of TrialZigZag happen where its event says; measure_procedure solves the same
+    relation from the rudder and heading samples. The reversal start is detected at the last sample
+    within 0.5 deg of the plateau, i.e. up to 0.5/15.8 = 0.03 s late: at 2-4 deg/s that is <= 0.13 deg
+    of heading, hence the tolerances."""
+    run = trial(l7, None, TrialZigZag(20, 5, first="starboard", overshoots=4, heading_offset_deg=offset,
+                                      reversal_delay_s=delay))
+    measured = measure_procedure(run)
+    assert measured.n_reversals >= 4
+    assert measured.heading_offset_deg == pytest.approx(offset, abs=0.1)
+    assert measured.reversal_delay_s == pytest.approx(delay, abs=0.04)
+
+
+def test_delay_adds_the_heading_run_during_it_to_the_first_overshoot(l7):
+    """A delay tau lets the heading run |r| tau past b before the rudder moves: the first overshoot grows
+    by at least that (the yaw rate at the check is the least it keeps while the rudder comes over)."""
+    plain = mmg.simulate(l7, None, ZigZag(20, 5), dt=FINE, save_interval=FINE)
+    late = mmg.simulate(l7, None, TrialZigZag(20, 5, reversal_delay_s=0.3), dt=FINE, save_interval=FINE)
+    ix = mmg.zigzag_indices(plain)
+    t_check = float(ix["reversal_time_s"].values[0, 0])
+    r_check = abs(float(plain["r"].interp(time=t_check).values[0]))
+    gain = float(mmg.zigzag_indices(late)["overshoot_deg"].values[0, 0] - ix["overshoot_deg"].values[0, 0])
+    assert gain >= math.degrees(r_check) * 0.3 * 0.95
+
+
+def test_facility_procedures_are_means_per_facility():
+    from surrogate.index_fit import Target
+
+    def t(f, off, delay):
+        return Target("r", f, "zigzag", 20, 5, "starboard", 1.0, (1.0, 2.0), Procedure(off, delay, 4))
+
+    procs = facility_procedures([t("A", 0.2, 0.2), t("A", 0.4, 0.3), t("B", -1.0, 0.1)])
+    assert procs["A"].heading_offset_deg == pytest.approx(0.3) and procs["A"].reversal_delay_s == pytest.approx(0.25)
+    assert procs["*"].reversal_delay_s == pytest.approx((0.25 + 0.1) / 2)  # mean of the facility means
+
+
+@pytest.fixture(scope="module")
+def synthetic(l7):
+    """Trials of a 'true' ship whose N_r and Y_r lie 2 and 1.5 prior std from the prior, steered with a delay."""
+    base = l7.coefficients
+    names = ("Y_v", "Y_r", "N_v", "N_r")
+    std = np.array([0.02, 0.01, 0.01, 0.005])
+    truth = base.replace(Y_r=base.column("Y_r")[0] - 1.5 * 0.01, N_r=base.column("N_r")[0] - 2.0 * 0.005)
+    proc = Procedure(0.0, 0.2, 6)
+    plans = [(10, 10, "starboard"), (20, 20, "port"), (20, 5, "starboard"), (15, 5, "starboard"),
+             (35, 5, "starboard"), (10, 5, "port")]
+    runs = [trial(l7, truth, proc.zigzag(a, b, first=side, overshoots=4)) for a, b, side in plans]
+    runs.append(trial(l7, truth, Turning(35, until_heading_deg=200)))
+    targets = [target_of(r, f"zz{i}") for i, r in enumerate(runs[:-1])] + [target_of(runs[-1], "tc")]
+    prior = CaptivePrior(base, names, np.diag(std ** 2), "test prior")
+    return truth, prior, targets
+
+
+def test_fit_recovers_the_indices_of_the_true_ship(l7, synthetic):
+    truth, prior, targets = synthetic
+    fit = fit_indices(l7, targets, prior, passes=2)
+    assert fit.procedures["synthetic"].reversal_delay_s == pytest.approx(0.2, abs=0.03)
+    before = predict_targets(l7, None, targets, prior=prior, n_samples=20, seed=1).rows
+    after = predict_targets(l7, fit, targets, n_samples=20, seed=1).rows
+    err_before = np.array([abs(r["predicted"] - r["measured"]) for r in before if r["units"] == "deg"])
+    err_after = np.array([abs(r["predicted"] - r["measured"]) for r in after if r["units"] == "deg"])
+    assert err_after.mean() < 0.25 * err_before.mean()
+    # no model-form error in these trials: the discrepancy shrinks from its prior toward the residuals
+    assert fit.discrepancy["os1"] < 0.6 * PUBLISHED_UNCERTAINTY["os1"]
+    # the truth lies inside the posterior's 99 % ellipsoid in the fitted directions
+    j = [fit.names.index(n) for n in ("Y_r", "N_r")]
+    d = np.array([truth.column(n)[0] for n in ("Y_r", "N_r")]) - fit.mean[j]
+    assert d @ np.linalg.solve(fit.covariance[np.ix_(j, j)], d) < 9.21
+
+
+def test_leave_one_out_predicts_held_out_runs_within_their_bands(l7, synthetic):
+    _, prior, targets = synthetic
+    rows = leave_one_out(l7, targets[:5], prior, n_samples=40, seed=2, passes=1)
+    summary = summarise(rows)
+    assert summary["n_indices"] == 10 and summary["coverage_95"] >= 0.8
+    assert summary["mae_deg"]["os1"] < 0.5
+    # same seed, same numbers; another seed, other draws
+    one = predict_targets(l7, None, targets[:1], prior=prior, n_samples=40, seed=2).rows
+    assert one == predict_targets(l7, None, targets[:1], prior=prior, n_samples=40, seed=2).rows
+    assert one[0]["upper"] != predict_targets(l7, None, targets[:1], prior=prior, n_samples=40, seed=3).rows[0]["upper"]
+
+
+def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, synthetic, capsys):
+    from mmg import coeffile
+    from mmg.freerunning import write_csv_run
+    from reports.cli import main
+
+    _, prior, targets = synthetic
+    folder = tmp_path / "runs"
+    folder.mkdir()
+    # a CSV run per synthetic trial (the command reads runs from files like any user's)
+    truth, _, _ = synthetic
+    names = []
+    for i, (a, b, side) in enumerate([(20, 5, "starboard"), (10, 10, "port"), (20, 20, "starboard")]):
+        run = trial(l7, truth, Procedure(0.0, 0.2, 6).zigzag(a, b, first=side, overshoots=3))
+        write_csv_run(run, folder / f"run{i}.csv")
+        names.append(f"run{i}")
+    prior_file = coeffile.write(tmp_path / "prior.toml", coeffile.CoefficientFile(
+        prior.base, name="prior", ship="kvlcc2-l7", covariance=(prior.names, prior.covariance)))
+    out = tmp_path / "cal.toml"
+    code = main(["calibrate", "--free-running", str(folder), "--fit", "run0,run1", "--predict", "run2",
+                 "--prior", str(prior_file), "--prior-scale", "1", "--samples", "20", "--out", str(out)])
+    text = capsys.readouterr()
+    assert code == 0, text.err
+    assert "Predicted runs" in text.out and "run2" in text.out
+    cf = coeffile.read(out)
+    assert cf.ship == "kvlcc2-l7" and cf.covariance is not None and set(cf.discrepancy) == {"os1", "os2"}
+    assert main(["montecarlo", "--from", str(out), "--manoeuvre", "zigzag", "--n", "8", "--chunk-size", "8",
+                 "--workers", "1", "--no-progress", "--out", str(tmp_path / "mc.nc")]) == 0
+    assert main(["calibrate", "--fit", "nonexistent_run"]) == 2
+    assert "not found" in capsys.readouterr().err
