@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 import mmg
+from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.markdown import fixed, image, table, write_csv, write_text
 
@@ -261,6 +262,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     lines += ["Tables: [`bands_turning.csv`](bands_turning.csv) (percentiles of x, y, psi, r over samples at each time, "
               "per method), [`bands_indices.csv`](bands_indices.csv), "
               "[`bands_tactical_diameter_samples.csv`](bands_tactical_diameter_samples.csv).", ""]
+    lines += ["## Parameter and model-form uncertainty", ""] + model_form_lines(
+        results.holdout, ("advance", "tactical_diameter", "os1", "os2"))
     lines.append(results.provenance.footer(("Monte Carlo", "SVM bootstrap refits", "ANN ensemble", "captive conditions")))
     files.insert(0, write_text(out / f"{NAME}.md", "\n".join(lines)))
     marin_text = ""

@@ -117,6 +117,7 @@ class ReportConfig:
     chunk_size: int = 2048
     max_failed: float = 0.02
     top_k: int = 5
+    holdout_samples: int = 100
 
     @classmethod
     def full(cls, seed: int = 1, **changes) -> "ReportConfig":
@@ -261,6 +262,8 @@ class JobResults:
     sources: list[str]
     nominal: dict[str, xr.Dataset]
     timings: dict[str, float] = field(default_factory=dict)
+    holdout: object = None
+    """Held-out predictions of the measured free-running runs (:class:`reports.holdout.Holdout`), or None."""
 
     @property
     def ship(self) -> Ship:
@@ -454,7 +457,7 @@ def run_report(
     out.mkdir(parents=True, exist_ok=True)
     workdir = out / ".campaigns"
     provenance = Provenance(seed=config.seed, budget=config.budget, captive_source=inputs.source)
-    n_stages = 4 + len(MANOEUVRES) + len(config.posterior_manoeuvres) + len(METHODS) + 2 * 2
+    n_stages = 5 + len(MANOEUVRES) + len(config.posterior_manoeuvres) + len(METHODS) + 2 * 2
     stage = Stages(n_stages, provenance, enabled=progress)
     provenance.wall_times["inputs"] = time.perf_counter() - t0
     stage.announce(f"inputs: {inputs.source}; {inputs.marin_note}")
@@ -491,8 +494,15 @@ def run_report(
     with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
         nominal = _nominal_runs(sources)
 
+    with stage("held-out prediction of the measured free-running runs (index calibration)", "holdout"):
+        from reports import holdout
+
+        folders = None if free_running is None else [Path(free_running),
+                                                      mmg.data_dir() / "kvlcc2" / "free_running_hsva"]
+        held = holdout.compute(lsq_ship, identified["lsq"].estimator, folders, n_samples=config.holdout_samples,
+                               seed=config.seed)
     results = JobResults(config, provenance, inputs, identified, box, sobol, posterior, posterior_note, mc_turning,
-                         mc_notes, mc_zigzag, list(sources), nominal)
+                         mc_notes, mc_zigzag, list(sources), nominal, holdout=held)
     with stage(f"writing the reports into {out}", "reports"):
         written = write_reports(results, out)
         written["data"] = (save_results(results, out / "data"), "")

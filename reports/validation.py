@@ -19,6 +19,7 @@ import pandas as pd
 
 import mmg
 from reports.figures import approach_frame, pyplot, save_figure
+from reports.holdout import validation_section
 from reports.markdown import code, fixed, image, table, write_csv, write_text
 
 NAME = "validation"
@@ -231,6 +232,7 @@ def write(results, out: Path) -> tuple[list[Path], str]:
         rows.append(row)
     lines += [table(rows, ["run", "index", "measured"] + [label[s] for s in sources] + ["LSQ - measured", "LSQ 95 % (MC)"]), ""]
     lines += [image(turn_png, "turning circles"), "", image(zz_png, "zig-zags"), ""]
+    lines += validation_section(results.holdout, out, files)
     lines += ["## IMO MSC.137(76) verdict", ""]
     crit = list(dict.fromkeys(imo["criterion"]))
     order = [s for s in sources] + (["MARIN"] if "MARIN" in set(imo["source"]) else [])

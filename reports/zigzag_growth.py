@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.markdown import code, fixed, image, names, table, write_csv, write_text
 
@@ -284,6 +285,7 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     lines += ["Tables: [`zigzag_bands.csv`](zigzag_bands.csv) (percentiles, mean and variance of psi and r against time), "
               "[`zigzag_st_series.csv`](zigzag_st_series.csv) (time-resolved S_T and S_1), "
               "[`zigzag_events.csv`](zigzag_events.csv) (reversal and overshoot statistics).", ""]
+    lines += ["## Parameter and model-form uncertainty", ""] + model_form_lines(results.holdout)
     lines.append(results.provenance.footer(("Sobol, box", "Monte Carlo", "captive conditions")))
     files.insert(0, write_text(out / f"{NAME}.md", "\n".join(lines)))
     return files, headline or "zig-zag bands and their drivers."

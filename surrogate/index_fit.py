@@ -255,7 +255,7 @@ class IndexFit:
     targets: tuple
     residuals: np.ndarray
     loo_residuals: np.ndarray
-    diverged: list = field(default_factory=list)
+    left_out: list = field(default_factory=list)
     notes: list = field(default_factory=list)
 
     @property
@@ -306,7 +306,7 @@ def _jacobian(ship, prior, L, z, basis, targets, procedures, step=FD_STEP):
 
 
 def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, min_information: float = 1.0,
-                max_directions: int | None = None, passes: int = 3, max_iterations: int = 6,
+                max_directions: int | None = None, passes: int = 2, max_iterations: int = 6,
                 use_procedure: bool = True) -> IndexFit:
     """Fit the coefficients of ``prior`` to the indices of ``targets`` (module docstring)."""
     targets = tuple(targets)
@@ -319,10 +319,19 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     z = np.zeros(p)
     f0, J_full, diverged = _jacobian(ship, prior, L, z, np.eye(p), targets, procedures)
     notes = []
-    bad = np.flatnonzero(~np.isfinite(f0))
-    if bad.size:
-        raise ValueError(f"the prior set does not reproduce {', '.join(targets[i // 2].name for i in bad)}: "
-                         "its simulation diverged or never reached the check heading")
+    owner = np.array([i for i, t in enumerate(targets) for _ in t.kinds])
+    bad = sorted({int(owner[j]) for j in np.flatnonzero(~np.isfinite(f0))})
+    left_out = [targets[i].name for i in bad]
+    if bad:
+        if len(bad) == len(targets):
+            raise ValueError(f"the prior set reproduces none of the runs {', '.join(left_out)}: every simulation "
+                             "diverged or never reached the check heading")
+        notes.append(f"left out (the prior set's simulation diverged or never reached the check heading): "
+                     f"{', '.join(left_out)}")
+        keep_obs = ~np.isin(owner, bad)
+        targets = tuple(t for i, t in enumerate(targets) if i not in bad)
+        kinds, y, f0, J_full = observation_kinds(targets), y[keep_obs], f0[keep_obs], J_full[keep_obs]
+        diverged = diverged[:, [i for i in range(diverged.shape[1]) if i not in bad]]
     J_full = np.nan_to_num(J_full)  # a diverged perturbation: that coefficient's slope taken as 0 (reported)
     if diverged[1:].any():
         notes.append(f"{int(diverged[1:].sum())} perturbed simulations diverged; their slopes were taken as zero")
@@ -337,9 +346,14 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
         if max_directions is not None:
             keep = min(keep, int(max_directions))
         V = U[:, :keep]
-        a = np.zeros(keep)
-        f = f0
-        J = J_full @ V
+        a = V.T @ z  # warm start: the previous pass's optimum, projected on this pass's directions
+        if keep and np.any(a):
+            f, J, _ = _jacobian(ship, prior, L, V @ a, V, targets, procedures)
+            if not np.all(np.isfinite(f)):
+                a, f, J = np.zeros(keep), f0, J_full @ V
+            J = np.nan_to_num(J)
+        else:
+            a, f, J = np.zeros(keep), f0, J_full @ V
         mu = 1e-2
         cost = float(np.sum(w * (f - y) ** 2) + a @ a)
         for _ in range(max_iterations):
@@ -380,7 +394,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     mean = prior.mean + L @ z
     cov = L @ cov_z @ L.T
     return IndexFit(prior, mean, cov, z, V, lam, disc, dof, procedures or {}, targets, e, loo,
-                    diverged=[targets[j].name for j in np.flatnonzero(diverged[0])], notes=notes)
+                    left_out=left_out, notes=notes)
 
 
 @dataclass
