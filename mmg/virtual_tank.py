@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from mmg.coefficients import Coefficients
+from mmg.fileio import atomic_write
 from mmg.forces import force_components, self_propulsion_rps, thrust_coefficient
 from mmg.ship import Ship
 
@@ -71,6 +72,86 @@ def paper_plan(
     plan = pd.DataFrame(rows, columns=list(PLAN_COLUMNS))
     plan.attrs["negative"] = negative or "none"
     return plan.drop_duplicates(ignore_index=True)
+
+
+PLAN_KINDS = ("drift", "yaw", "yaw_drift", "rudder", "drift_rudder", "resistance", "open_water")
+NAMED_PLANS = {
+    "paper": "the paper's programme with the negative angles and yaw rates as conditions of their own (82)",
+    "paper-positive": "the paper's programme, positive angles and yaw rates only (49)",
+}
+"""Plans known by name (:func:`named_plan`); any other plan is a CSV file (:func:`read_plan`)."""
+
+
+def named_plan(name: str, ship: Ship) -> pd.DataFrame:
+    """A plan of :data:`NAMED_PLANS` at the ship's U0."""
+    if name == "paper":
+        return paper_plan(ship, negative="computed")
+    if name == "paper-positive":
+        return paper_plan(ship)
+    raise ValueError(f"unknown test plan {name!r} (named plans: {', '.join(NAMED_PLANS)}; or a CSV file "
+                     f"with columns {', '.join(PLAN_COLUMNS)})")
+
+
+def read_plan(source, ship: Ship) -> pd.DataFrame:
+    """A test plan from a name of :data:`NAMED_PLANS` or a CSV file with the :data:`PLAN_COLUMNS`.
+
+    Blank ``U_m_s`` is the ship's U0; blank ``n_P_rps`` the self-propulsion point; ``J_P`` is read on
+    ``open_water`` rows only. Other columns (a design's ``value``, ``step``) are kept.
+    """
+    text = str(source)
+    if text in NAMED_PLANS:
+        return named_plan(text, ship)
+    try:
+        plan = pd.read_csv(text, comment="#")
+    except FileNotFoundError:
+        raise ValueError(f"test plan {text!r}: no such file and not a named plan ({', '.join(NAMED_PLANS)})") from None
+    except (pd.errors.ParserError, pd.errors.EmptyDataError, UnicodeDecodeError) as exc:
+        raise ValueError(f"test plan {text}: not a readable CSV file ({exc})") from None
+    missing = [c for c in PLAN_COLUMNS if c not in plan.columns and c not in ("U_m_s", "n_P_rps", "J_P")]
+    if missing:
+        raise ValueError(f"test plan {text}: missing columns {missing} (a plan has {', '.join(PLAN_COLUMNS)}; "
+                         "U_m_s, n_P_rps and J_P may be blank)")
+    for c in ("U_m_s", "n_P_rps", "J_P"):
+        if c not in plan.columns:
+            plan[c] = np.nan
+    plan["test"] = plan["test"].astype(str).str.strip().str.lower().str.replace("-", "_", regex=False)
+    bad = ~plan["test"].isin(PLAN_KINDS)
+    if bad.any():
+        row = int(np.flatnonzero(bad)[0])
+        raise ValueError(f"test plan {text} row {row + 1}: test {plan['test'].iloc[row]!r} is not one of "
+                         f"{', '.join(PLAN_KINDS)}")
+    for c in PLAN_COLUMNS[1:]:
+        values = pd.to_numeric(plan[c], errors="coerce")
+        blank = plan[c].isna()
+        if (values.isna() & ~blank).any():
+            row = int(np.flatnonzero(values.isna() & ~blank)[0])
+            raise ValueError(f"test plan {text} row {row + 1}: column {c!r} holds {plan[c].iloc[row]!r}, "
+                             "expected a number or a blank")
+        plan[c] = values.astype(float)
+    for c in ("beta_deg", "r_prime", "delta_deg"):
+        if plan[c].isna().any():
+            row = int(np.flatnonzero(plan[c].isna())[0])
+            raise ValueError(f"test plan {text} row {row + 1}: column {c!r} is blank (write 0 for none)")
+    plan["U_m_s"] = plan["U_m_s"].fillna(ship.particulars.U0)
+    if (plan["U_m_s"] <= 0).any():
+        row = int(np.flatnonzero(plan["U_m_s"] <= 0)[0])
+        raise ValueError(f"test plan {text} row {row + 1}: U_m_s must be positive [m/s]")
+    ow = plan["test"] == "open_water"
+    if plan.loc[ow, "J_P"].isna().any():
+        row = int(np.flatnonzero(ow & plan["J_P"].isna())[0])
+        raise ValueError(f"test plan {text} row {row + 1}: an open_water row needs the advance ratio J_P")
+    plan.loc[~ow, "J_P"] = np.nan
+    plan.attrs["negative"] = "none"
+    plan.attrs["source"] = text
+    return plan.reset_index(drop=True)
+
+
+def write_plan(plan: pd.DataFrame, path) -> None:
+    """Write a plan (its :data:`PLAN_COLUMNS` first, other columns after) as CSV, atomically."""
+    first = [c for c in PLAN_COLUMNS if c in plan.columns]
+    rest = [c for c in plan.columns if c not in first]
+    with atomic_write(path, "w") as fh:
+        plan.loc[:, first + rest].to_csv(fh, index=False, float_format="%.6g")
 
 
 @dataclass(frozen=True)

@@ -121,6 +121,39 @@ def solver_for(solver, regression: Regression):
     return solver
 
 
+def plan_gaps(groups: dict, regressions: list[Regression], constants: dict, prior_values: dict, prior_for=()):
+    """What a plan leaves undetermined, before anything is solved: ``(skipped, problems)``.
+
+    ``skipped``: ``{regression name: why}`` for regressions without their tests or with fewer
+    distinct conditions than coefficients (None for those in ``prior_for``); ``problems``: the
+    ``(coefficients, explanation)`` of rank-deficient designs (:func:`identifiability_problem`).
+    """
+    placeholder = {**constants, **{n: prior_raw_value(n, prior_values) for r in regressions for n in r.coefficients}}
+    skipped, problems = {}, []
+    for reg in regressions:  # every design first: one error names every undetermined coefficient
+        group = groups.get(reg.group)
+        if reg.name in prior_for:
+            skipped[reg.name] = None
+            continue
+        if group is None or group.n_rows == 0:
+            skipped[reg.name] = (f"no {reg.group.replace('_', '-')} tests in the captive data: the {reg.name} "
+                                 f"regression ({reg.equation}) for {', '.join(reg.coefficients)} cannot be run "
+                                 f"({reg.hint})")
+            continue
+        A = reg.design(group.data, placeholder)
+        conditions = distinct_conditions(A)
+        if conditions < A.shape[1]:
+            skipped[reg.name] = (f"only {conditions} distinct {reg.group.replace('_', '-')} test conditions for the "
+                                 f"{A.shape[1]} coefficients {', '.join(reg.coefficients)} of the {reg.name} "
+                                 f"regression ({reg.equation}): too few to run it ({reg.hint})")
+            continue
+        problem = identifiability_problem(A, reg.coefficients, reg.regressors, reg.name, reg.equation, reg.group,
+                                          group.tests, reg.hint)
+        if problem:
+            problems.append(problem)
+    return skipped, problems
+
+
 def run_regressions(
     groups: dict,
     regressions: list[Regression],
@@ -146,29 +179,7 @@ def run_regressions(
     if absent_tests not in ABSENT_MODES:
         raise ValueError(f"absent_tests must be one of {ABSENT_MODES}, got {absent_tests!r}")
     fit = PipelineFit(raw={}, constants=dict(constants))
-    placeholder = {**constants, **{n: prior_raw_value(n, prior_values) for r in regressions for n in r.coefficients}}
-    skipped, problems = {}, []
-    for reg in regressions:  # every design first: one error names every undetermined coefficient
-        group = groups.get(reg.group)
-        if reg.name in prior_for:
-            skipped[reg.name] = None
-            continue
-        if group is None or group.n_rows == 0:
-            skipped[reg.name] = (f"no {reg.group.replace('_', '-')} tests in the captive data: the {reg.name} "
-                                 f"regression ({reg.equation}) for {', '.join(reg.coefficients)} cannot be run "
-                                 f"({reg.hint})")
-            continue
-        A = reg.design(group.data, placeholder)
-        conditions = distinct_conditions(A)
-        if conditions < A.shape[1]:
-            skipped[reg.name] = (f"only {conditions} distinct {reg.group.replace('_', '-')} test conditions for the "
-                                 f"{A.shape[1]} coefficients {', '.join(reg.coefficients)} of the {reg.name} "
-                                 f"regression ({reg.equation}): too few to run it ({reg.hint})")
-            continue
-        problem = identifiability_problem(A, reg.coefficients, reg.regressors, reg.name, reg.equation, reg.group,
-                                          group.tests, reg.hint)
-        if problem:
-            problems.append(problem)
+    skipped, problems = plan_gaps(groups, regressions, constants, prior_values, prior_for)
     raise_unidentifiable(problems)
     for reg in regressions:
         group = groups.get(reg.group)
