@@ -160,8 +160,12 @@ def candidate_plan(
     loadings=(1.0, 0.8),
     advance_ratios=tuple(np.round(np.arange(0.0, 0.601, 0.05), 3)),
     speeds=None,
+    replicates: int = 2,
 ) -> pd.DataFrame:
     """Candidate conditions: every sign of the grid of beta, r', delta; rudder tests at each propeller loading.
+
+    Each condition is offered ``replicates`` times: a repeated run is a condition of its own (its
+    own noise, its own tank time) and counts as one more towards the budget.
 
     ``loadings`` are multiples of the self-propulsion rps at U0 (1.0 is written as a blank
     ``n_P_rps``: the self-propulsion point); ``speeds`` [m/s] default to the ship's U0 only (the
@@ -188,9 +192,12 @@ def candidate_plan(
             rows += [("rudder", 0.0, 0.0, d, U, n, np.nan) for d in signed_d]
         rows += [("drift_rudder", b, 0.0, d, U, np.nan, np.nan) for b in signed for d in signed_dr]
     rows += [("open_water", 0.0, 0.0, 0.0, p.U0, np.nan, float(J)) for J in advance_ratios]
-    plan = pd.DataFrame(rows, columns=list(PLAN_COLUMNS))
+    plan = pd.DataFrame(rows, columns=list(PLAN_COLUMNS)).drop_duplicates(ignore_index=True)
+    if replicates < 1:
+        raise ValueError(f"replicates must be at least 1, got {replicates}")
+    plan = pd.concat([plan] * int(replicates), ignore_index=True)
     plan.attrs["negative"] = "computed"
-    return plan.drop_duplicates(ignore_index=True)
+    return plan
 
 
 def describe(plan: pd.DataFrame) -> list[str]:
