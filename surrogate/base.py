@@ -47,7 +47,7 @@ from mmg.coefficients import Coefficients
 from mmg.virtual_tank import MeasurementModel
 from surrogate.abkowitz import abkowitz_row_groups, abkowitz_sequence
 from surrogate.errors import CaptiveDataError
-from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, row_groups
+from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, propeller_loadings, row_groups
 from surrogate.pipeline import PipelineFit
 from surrogate.prior import Prior, make_prior
 from surrogate.solvers import condition_number, variance_inflation
@@ -119,6 +119,10 @@ class Identifier(BaseEstimator):
                             sources={n: v for n, v in prior.sources.items() if n not in sequence.reported})
         U0 = self._reference_speed(prior.ship)
         groups, notes = self._groups(X, reference_speed=U0)
+        if self.model == "mmg" and propeller_loadings(groups) >= 2:
+            sequence = mmg_sequence(self.inertia, "loadings")
+            notes = list(notes) + [f"rudder tests at {propeller_loadings(groups)} propeller loadings: R'_0, t_P and "
+                                   "t_R from one regression (paper Eq. 53); the resistance test is not used"]
         result = self._identify(groups, sequence, prior)
         self._store(result, groups, sequence, prior, notes, U0)
         return self

@@ -42,7 +42,7 @@ from mmg.ship import Ship
 from mmg.simulate import simulate
 from mmg.virtual_tank import PLAN_COLUMNS, MeasurementModel, captive_measurements
 from surrogate.errors import AbsentTestWarning, IdentifiabilityError
-from surrogate.frame import row_groups
+from surrogate.frame import propeller_loadings, row_groups
 from surrogate.pipeline import plan_gaps, prior_raw_value, run_regressions
 from surrogate.prior import make_prior
 from surrogate.propagation import propagate
@@ -157,7 +157,7 @@ def candidate_plan(
     r_primes=(0.2, 0.4, 0.6, 0.8),
     rudders_deg=(5, 10, 15, 20, 25, 30, 35),
     drift_rudders_deg=(10, 20),
-    loadings=(1.0, 0.8),
+    loadings=(1.0, 0.5),
     advance_ratios=tuple(np.round(np.arange(0.0, 0.601, 0.05), 3)),
     speeds=None,
     replicates: int = 2,
@@ -240,6 +240,7 @@ class PlanEvaluator:
         self.groups = groups
         self.positions = {g: frame.index.get_indexer(grp.labels) for g, grp in groups.items()}
         self.sequence = mmg_sequence()
+        self.loadings_sequence = mmg_sequence(propulsion="loadings")
         self.regressions = list(self.sequence.regressions)
         self.solver = LeastSquaresSolver()
 
@@ -259,13 +260,20 @@ class PlanEvaluator:
 
     def gaps(self, selected) -> tuple[dict, list]:
         """The regressions a plan cannot run and the coefficients it leaves undetermined (no solve)."""
-        return plan_gaps(self._subgroups(selected), self.regressions, self.prior.constants, self.prior.values)
+        groups = self._subgroups(selected)
+        regs = list(self.sequence_for(groups).regressions)
+        return plan_gaps(groups, regs, self.prior.constants, self.prior.values)
+
+    def sequence_for(self, groups: dict):
+        """The identification's sequence for these rows: R'_0 with t_P when the rudder tests hold two loadings."""
+        return self.loadings_sequence if propeller_loadings(groups) >= 2 else self.sequence
 
     def _propagated(self, selected):
         groups = self._subgroups(selected)
-        fit = run_regressions(groups, self.regressions, self.solver, self.prior.constants, self.prior.values,
-                              absent_tests="error", noise=self.noise)
-        return propagate(fit, self.solver, self.noise, self.sequence)
+        sequence = self.sequence_for(groups)
+        fit = run_regressions(groups, list(sequence.regressions), self.solver, self.prior.constants,
+                              self.prior.values, absent_tests="error", noise=self.noise)
+        return propagate(fit, self.solver, self.noise, sequence)
 
     def covariance(self, selected) -> pd.DataFrame:
         """Predicted covariance of the identified coefficients; :class:`IdentifiabilityError` if the plan falls short."""

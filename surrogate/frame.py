@@ -57,6 +57,20 @@ class RowGroup:
                         {k: v[positions] for k, v in self.data.items()})
 
 
+LOADING_TOLERANCE = 1e-3
+
+
+def propeller_loadings(groups: dict) -> int:
+    """Distinct propeller rps (relative tolerance :data:`LOADING_TOLERANCE`) among the rudder tests; 0 if unknown."""
+    group = groups.get("rudder")
+    if group is None or "n_P_rps" not in group.data:
+        return 0
+    n = np.sort(group.data["n_P_rps"][np.isfinite(group.data["n_P_rps"])])
+    if n.size == 0:
+        return 0
+    return 1 + int(np.sum(np.diff(n) > LOADING_TOLERANCE * np.abs(n[1:])))
+
+
 def kinds_of(frame: pd.DataFrame) -> pd.Series:
     """The ``test`` column as kinds: stripped, lower case, ``-`` read as ``_``."""
     return frame["test"].astype(str).str.strip().str.lower().str.replace("-", "_", regex=False)
@@ -229,6 +243,8 @@ def row_groups(
                 data.update(v=-np.sin(beta), u=np.cos(beta), r=r, delta=delta)
                 for col in ("Y_prime", "N_prime", "T_prime"):
                     data[col] = column(col)
+                if name == "rudder" and "n_P_rps" in frame.columns:  # the loadings (not a regressor)
+                    data["n_P_rps"] = pd.to_numeric(frame.loc[rows, "n_P_rps"], errors="coerce").to_numpy(dtype=float)
                 if strict or rudder_force != "measured" or "F_N_prime" in frame.columns:
                     try:
                         F_N = _rudder_normal_force(frame, rows, rudder_force, source)

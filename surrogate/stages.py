@@ -8,7 +8,10 @@ m', x'_G, m'_x, m'_y, x'_R. In order (u' = cos beta, v' = -sin beta):
 2. ``resistance`` (no propeller): X' = -R'_0.
 3. ``rudder-X`` (beta = r' = 0, paper Eq. 53): X' = -R'_0 + (1 - t_P) T' - (1 - t_R) F'_N sin(delta).
    With R'_0 from (2); with one propeller loading T' is constant, and without (2) R'_0 and
-   t_P could not be told apart.
+   t_P could not be told apart. With rudder tests at two or more propeller loadings
+   (``propulsion="loadings"``, chosen by :func:`surrogate.frame.propeller_loadings`) T' varies
+   and this regression gives R'_0, t_P and t_R together; (2) is then not used, and the
+   R'_0-t_P correlation that one loading leaves is gone.
 4. ``rudder-Y`` (Eq. 54): Y' = -(1 + a_H) F'_N cos(delta).
 5. ``rudder-N`` (Eq. 55): N' = -(x'_R + a_H x'_H) F'_N cos(delta); regresses the product a_H x'_H
    (``a_H_x_H``), x'_H = a_H_x_H / a_H afterwards.
@@ -38,6 +41,7 @@ import numpy as np
 from mmg.coefficients import PARAMETERS
 
 INERTIA_MODES = ("exact", "paper", "none")
+PROPULSION_MODES = ("resistance", "loadings")
 
 HULL_X = ("X_vv", "X_vr", "X_rr", "X_vvvv")
 HULL_Y = ("Y_v", "Y_r", "Y_vvv", "Y_vvr", "Y_vrr", "Y_rrr")
@@ -80,10 +84,13 @@ def _poly_y(d):
     return np.stack([v, r, v**3, v * v * r, v * r * r, r**3], axis=1)
 
 
-def regressions(inertia: str = "exact") -> list[Regression]:
-    """The identification sequence (module docstring), with the inertial terms of ``inertia``."""
+def regressions(inertia: str = "exact", propulsion: str = "resistance") -> list[Regression]:
+    """The identification sequence (module docstring), with the inertial terms of ``inertia``; R'_0 from the
+    resistance test (``propulsion="resistance"``) or with t_P from rudder tests at several loadings (``"loadings"``)."""
     if inertia not in INERTIA_MODES:
         raise ValueError(f"inertia must be one of {INERTIA_MODES}, got {inertia!r}")
+    if propulsion not in PROPULSION_MODES:
+        raise ValueError(f"propulsion must be one of {PROPULSION_MODES}, got {propulsion!r}")
     on = 0.0 if inertia == "none" else 1.0
 
     def surge(d):
@@ -99,7 +106,7 @@ def regressions(inertia: str = "exact") -> list[Regression]:
     def sin_force(d):
         return d["F_N_prime"] * np.sin(d["delta"])
 
-    return [
+    sequence = [
         Regression(
             "propeller", "open_water", "K_T", ("k0", "k1", "k2"), ("1", "J", "J^2"), "paper Eq. 26",
             design=lambda d, k: np.stack([np.ones_like(d["J_P"]), d["J_P"], d["J_P"] ** 2], axis=1),
@@ -150,6 +157,15 @@ def regressions(inertia: str = "exact") -> list[Regression]:
             hint="N'_v, N'_vvv need drift tests at several beta; N'_r, N'_rrr yaw tests at several r'; "
                  "N'_vvr, N'_vrr yaw-drift tests at several (beta, r')"),
     ]
+    if propulsion == "loadings":
+        joint = Regression(
+            "rudder-X", "rudder", "X_prime", ("R0", "t_P", "t_R"), ("-1", "-T'", "F'_N sin(delta)"),
+            "paper Eq. 53, at several propeller loadings",
+            design=lambda d, k: np.stack([-np.ones_like(d["T_prime"]), -d["T_prime"], sin_force(d)], axis=1),
+            offset=lambda d, k: -d["T_prime"] + sin_force(d), channels=("X_prime", "T_prime", "F_N_prime"),
+            hint="rudder tests at two or more propeller loadings (n_P), with a measured thrust T' and a delta != 0")
+        sequence = [sequence[0], joint] + sequence[3:]
+    return sequence
 
 
 @dataclass(frozen=True)
@@ -222,9 +238,9 @@ class Sequence:
         return H
 
 
-def mmg_sequence(inertia: str = "exact") -> Sequence:
+def mmg_sequence(inertia: str = "exact", propulsion: str = "resistance") -> Sequence:
     """The MMG identification (module docstring): reports :data:`IDENTIFIED`, hands over every MMG parameter."""
-    return Sequence("mmg", tuple(regressions(inertia)), IDENTIFIED, tuple(PARAMETERS), MMG_DERIVED)
+    return Sequence("mmg", tuple(regressions(inertia, propulsion)), IDENTIFIED, tuple(PARAMETERS), MMG_DERIVED)
 
 
 def final_values(raw: dict) -> dict:
