@@ -1,4 +1,4 @@
-"""The main job: captive data -> identification (LSQ, SVM, ANN) -> Sobol and Monte Carlo -> the five reports.
+"""The main job: captive data -> identification (LSQ, SVM, ANN) -> Sobol and Monte Carlo -> the six reports.
 
 ``run_report(out, config)`` does it all; ``mmguq report`` calls it. With no captive data the
 input is the virtual towing tank on KVLCC2 L7 (Y&Y 2015 as the truth, the paper's test plan,
@@ -17,7 +17,7 @@ Stages (each printed to stderr as ``[k/n] ...``, campaigns with their own progre
    least-squares posterior;
 5. nominal runs of every identified set (and the truth) for the validation against MARIN;
 6. the reports (:mod:`reports.sensitivity`, :mod:`~reports.bands`, :mod:`~reports.identification`,
-   :mod:`~reports.zigzag_growth`, :mod:`~reports.validation`) and the index ``README.md``.
+   :mod:`~reports.zigzag_growth`, :mod:`~reports.validation`, :mod:`~reports.design`) and the index ``README.md``.
 """
 
 from __future__ import annotations
@@ -264,6 +264,8 @@ class JobResults:
     timings: dict[str, float] = field(default_factory=dict)
     holdout: object = None
     """Held-out predictions of the measured free-running runs (:class:`reports.holdout.Holdout`), or None."""
+    design: object | None = None
+    """The captive-test design study (:class:`reports.design.DesignResult`), or None."""
 
     @property
     def ship(self) -> Ship:
@@ -503,6 +505,10 @@ def run_report(
                                seed=config.seed)
     results = JobResults(config, provenance, inputs, identified, box, sobol, posterior, posterior_note, mc_turning,
                          mc_notes, mc_zigzag, list(sources), nominal, holdout=held)
+    with stage("captive-test design: the fewest conditions for the paper plan's bands", "design"):
+        from reports.design import compute as compute_design
+
+        results.design = compute_design(lsq_ship, config.measurement(), quick=config.budget == "quick")
     with stage(f"writing the reports into {out}", "reports"):
         written = write_reports(results, out)
         written["data"] = (save_results(results, out / "data"), "")
@@ -518,11 +524,13 @@ def run_report(
 
 
 def write_reports(results: JobResults, out: Path) -> dict[str, tuple[list[Path], str]]:
-    """The five reports: ``{name: (files, headline)}``."""
-    from reports import bands, identification, sensitivity, validation, zigzag_growth
+    """The six reports: ``{name: (files, headline)}`` (the design report when the job ran its stage)."""
+    from reports import bands, design, identification, sensitivity, validation, zigzag_growth
 
     written = {}
-    for module in (sensitivity, bands, identification, zigzag_growth, validation):
+    for module in (sensitivity, bands, identification, zigzag_growth, validation, design):
+        if module is design and results.design is None:
+            continue
         written[module.NAME] = module.write(results, out)
     return written
 
@@ -545,6 +553,7 @@ REPORT_TITLES = {
     "identification": "Identification comparison: least squares, SVM, ANN",
     "zigzag_growth": "Zig-zag error growth",
     "validation": "Validation against the MARIN free-running tests",
+    "design": "Captive-test design: the fewest conditions for the paper plan's bands",
 }
 
 
