@@ -46,8 +46,9 @@ def compute(ship, measurement, quick: bool = False) -> DesignResult:
     gradients = plan_gradients(ship, list(INDICES), noise)
     paper = evaluate_plan(ship, named_plan("paper", ship), {n: 1.0 for n in INDICES}, noise, gradients=gradients)
     targets = {n: float(paper.bands.loc[n, "band"]) / 2.0 for n in INDICES}
-    designed = design_plan(ship, targets, noise, gradients=gradients, exchange_passes=1 if quick else 2,
-                           screen=4 if quick else 6)
+    # a short search (3 candidates evaluated per step, one exchange pass): a few seconds in the job;
+    # `mmguq design` searches wider
+    designed = design_plan(ship, targets, noise, gradients=gradients, exchange_passes=0 if quick else 1, screen=3)
     text = f"{100 * noise.relative:g} % of the value + {noise.absolute:g} (Prime II) per channel"
     return DesignResult(designed, paper, text, ship.name, time.perf_counter() - start)
 
@@ -120,7 +121,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
         table([(r.condition, number(r.value)) for r in d.plan.itertuples()], ["condition", "value"]), "",
         "Not identified by steady captive tests (the bands are conditional on them): "
         + ", ".join(d.unidentifiable) + ".", "",
-        f"Design time {design.wall_s:.1f} s; " + "; ".join(d.notes) + ".",
+        f"Design time {design.wall_s:.1f} s; " + "; ".join(d.notes) + ".", "",
+        results.provenance.footer(("captive conditions",)),
     ]
     path = write_text(out / "design.md", "\n".join(lines))
     return [path, fig_path, plan_path], headline

@@ -10,17 +10,19 @@ import xarray as xr
 
 import mmg
 from reports.cli import main
+from reports.markdown import number
 from reports.main_job import MANOEUVRES, QUICK_PARAMETERS, ReportConfig
 from reports.sensitivity import SAKAMOTO, sakamoto_check
 
-REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validation")
+REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validation", "design")
 FIGURES = ("sensitivity_indices.png", "sensitivity_groups.png", "bands_tracks.png", "bands_heading.png",
            "bands_tactical_diameter.png", "identification_errors.png", "identification_indices.png",
-           "zigzag_growth_20.png", "zigzag_growth_10.png", "validation_turning.png", "validation_zigzag.png")
+           "zigzag_growth_20.png", "zigzag_growth_10.png", "validation_turning.png", "validation_zigzag.png",
+           "design_plan.png")
 TABLES = ("sensitivity_ranking.csv", "sensitivity_groups.csv", "sensitivity_sakamoto.csv", "bands_turning.csv",
           "bands_indices.csv", "bands_tactical_diameter_samples.csv", "identification_coefficients.csv",
           "identification_methods.csv", "identification_indices.csv", "zigzag_bands.csv", "zigzag_st_series.csv",
-          "zigzag_events.csv", "validation_indices.csv", "validation_imo.csv")
+          "zigzag_events.csv", "validation_indices.csv", "validation_imo.csv", "design_plan.csv")
 HAVE_MARIN = all(mmg.marin_run_path(r).is_file() for r in ("tc_-35", "tc_35", "zz_-20", "zz_20"))
 
 
@@ -240,3 +242,23 @@ def test_budgets():
     assert {"Y_v", "a_H", "gamma_R_minus", "gamma_R_plus"} <= set(quick.sobol_parameters)
     assert full.sobol_n & (full.sobol_n - 1) == 0 and quick.sobol_n & (quick.sobol_n - 1) == 0
     assert ReportConfig.quick(seed=7).seed == 7
+
+
+def test_design_report_plan_file_runs_and_its_bands_are_the_plans_own(quick):
+    """The plan the design report recommends, read back from its file, evaluated again: the bands in the report."""
+    from mmg.virtual_tank import MeasurementModel, read_plan, virtual_captive_test
+    from surrogate.design import evaluate_plan, plan_gradients
+
+    out, _, _ = quick
+    text = (out / "design.md").read_text()
+    l7 = mmg.load_ship("kvlcc2-l7")
+    lsq = pd.read_csv(out / "identification_coefficients.csv").query("method == 'lsq'")
+    ship = l7.with_coefficients(l7.coefficients.replace(**dict(zip(lsq.coefficient, lsq.estimate))), "lsq")
+    plan = read_plan(out / "design_plan.csv", ship)
+    assert f"{len(plan)} conditions" in text
+    assert len(virtual_captive_test(ship, plan, seed=1)) == len(plan)
+    noise = MeasurementModel(relative=0.02, absolute=1e-4)
+    targets = {"tactical_diameter_lpp": 1.0, "overshoot_20_1_deg": 1.0}
+    again = evaluate_plan(ship, plan, targets, noise, gradients=plan_gradients(ship, list(targets), noise))
+    for name in targets:
+        assert f"| {number(again.bands.loc[name, 'band'])} |" in text, name
