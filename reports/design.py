@@ -12,7 +12,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-import pandas as pd
 
 from reports.figures import pyplot, save_figure
 from reports.markdown import fixed, image, number, table, write_text
@@ -115,10 +114,13 @@ def write(results, out: Path) -> tuple[list[Path], str]:
         "bands depend on the combination one loading already fixes.", "",
         "Conditions by kind: " + ", ".join(f"{k.replace('_', ' ')} {v}" for k, v in counts.items()) + ".", "",
         image(fig_path, "designed plan in the beta-r' plane"), "",
+        "Rudder tests sit at beta = r' = 0; repeated conditions are drawn side by side. Step 0 is the seed "
+        "(the smallest identifiable plan), then the greedy additions in order.", "",
         "Each condition's value: the relative rise of the target-weighted variance sum if it were left out "
         "(inf: the plan cannot identify the coefficients without it). The plan file "
         f"[`{plan_path.name}`]({plan_path.name}) runs as `mmguq captive virtual --plan {plan_path.name}`.", "",
-        table([(r.condition, number(r.value)) for r in d.plan.itertuples()], ["condition", "value"]), "",
+        table([(r.step, r.condition, number(r.value) if np.isfinite(r.value) else "needed to identify")
+               for r in d.plan.itertuples()], ["step", "condition", "value"], ["r", "l", "r"]), "",
         "Not identified by steady captive tests (the bands are conditional on them): "
         + ", ".join(d.unidentifiable) + ".", "",
         f"Design time {design.wall_s:.1f} s; " + "; ".join(d.notes) + ".", "",

@@ -64,6 +64,9 @@ INDEX_DEFINITIONS = {
 }
 """The indices a target can name: 35 deg turn to starboard; 10/10 and 20/20 zig-zags, first rudder to starboard."""
 
+ADVANCE_RATIOS = tuple(float(J) for J in np.round(np.arange(0.0, 0.601, 0.05), 3))
+"""Open-water candidates: the paper's J grid."""
+
 MANOEUVRES = {
     "turning_35": lambda: Turning(35.0, until_heading_deg=200.0),
     "zigzag_10": lambda: ZigZag(10.0, 10.0, overshoots=2),
@@ -158,7 +161,7 @@ def candidate_plan(
     rudders_deg=(5, 10, 15, 20, 25, 30, 35),
     drift_rudders_deg=(10, 20),
     loadings=(1.0, 0.5),
-    advance_ratios=tuple(np.round(np.arange(0.0, 0.601, 0.05), 3)),
+    advance_ratios=ADVANCE_RATIOS,
     speeds=None,
     replicates: int = 2,
 ) -> pd.DataFrame:
@@ -276,7 +279,8 @@ class PlanEvaluator:
         return propagate(fit, self.solver, self.noise, sequence)
 
     def covariance(self, selected) -> pd.DataFrame:
-        """Predicted covariance of the identified coefficients; :class:`IdentifiabilityError` if the plan falls short."""
+        """Predicted covariance of the identified coefficients; :class:`IdentifiabilityError` if the plan
+        falls short."""
         prop = self._propagated(selected)
         return pd.DataFrame(prop.covariance, index=prop.names, columns=prop.names)
 
@@ -651,5 +655,6 @@ def realised_bands(ship: Ship, coefficients: pd.DataFrame, names) -> pd.DataFram
     return pd.DataFrame(out).T
 
 
-__all__ = ["Design", "PlanEvaluator", "candidate_plan", "design_plan", "evaluate_plan", "index_gradients", "plan_gradients",
-           "index_values", "parse_targets", "repeated_identification", "realised_bands", "INDEX_DEFINITIONS", "DESIGN_HULL_TESTS", "Z95"]
+__all__ = ["Design", "PlanEvaluator", "candidate_plan", "design_plan", "evaluate_plan", "index_gradients",
+           "plan_gradients", "index_values", "parse_targets", "repeated_identification", "realised_bands",
+           "INDEX_DEFINITIONS", "DESIGN_HULL_TESTS", "Z95"]
