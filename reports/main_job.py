@@ -459,7 +459,7 @@ def run_report(
     out.mkdir(parents=True, exist_ok=True)
     workdir = out / ".campaigns"
     provenance = Provenance(seed=config.seed, budget=config.budget, captive_source=inputs.source)
-    n_stages = 5 + len(MANOEUVRES) + len(config.posterior_manoeuvres) + len(METHODS) + 2 * 2
+    n_stages = 6 + len(MANOEUVRES) + len(config.posterior_manoeuvres) + len(METHODS) + 2 * 2
     stage = Stages(n_stages, provenance, enabled=progress)
     provenance.wall_times["inputs"] = time.perf_counter() - t0
     stage.announce(f"inputs: {inputs.source}; {inputs.marin_note}")
