@@ -441,7 +441,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     rep = sub.add_parser("report", help="the main job: captive data -> identification -> Sobol and Monte Carlo -> the reports",
                          description="From captive data to the six reports (sensitivity, confidence bands, identification "
-                                     "comparison, zig-zag error growth, validation, captive-test design). With no arguments: KVLCC2 L7 in the "
+                                     "comparison, zig-zag error growth, validation, captive-test design). "
+                                     "With no arguments: KVLCC2 L7 in the "
                                      "virtual towing tank, validated against the MARIN runs when they are found.")
     rep.add_argument("--captive", default=None,
                      help="captive-test file (.csv or .nc, the mmg.captive schema) or 'hmri' (default: the virtual towing tank)")
