@@ -10,7 +10,8 @@ zig-zag is steered with its facility's procedure measured on the other runs of t
 its indices are predicted with a band of parameter plus model-form uncertainty. Variants: the
 captive prior's scale (``--scales``: the HMRI least-squares covariance times 1, 3, 10), without
 the steering procedure, and with the virtual-tank prior. The headline calibrated prediction is
-the variant with the lowest held-out overshoot MAE.
+the variant with the lowest mean held-out interval score (:func:`surrogate.index_fit.interval_score`:
+band width plus the penalised miss, so neither narrow-and-wrong nor wide-and-vague bands win).
 
 Per source: ``mae_deg`` {os1, os2} over the 11 zig-zags, ``mae_lpp`` {advance,
 tactical_diameter} over the 2 turns, ``coverage_95`` (fraction of the 26 held-out indices inside
@@ -64,6 +65,39 @@ def source_priors(ship, quick: bool, seed: int) -> dict[str, CaptivePrior]:
     return priors
 
 
+def facility_holdout(ship, targets, prior, n_samples: int, seed: int) -> dict:
+    """Fit on MARIN's four runs, predict HSVA's nine: a facility the fit never saw (its steering
+    procedure unknown, so the MARIN one is used), by the index fit and by the earlier replay fit
+    (heading, yaw rate and speed of the measured-rudder replays, surrogate.calibration)."""
+    import pandas as pd
+
+    from surrogate.calibration import calibrate, predict
+    from surrogate.index_fit import fit_indices
+
+    marin = [t for t in targets if t.facility == "MARIN"]
+    hsva = [t for t in targets if t.facility == "HSVA"]
+    out = {}
+    fit = fit_indices(ship, marin, prior)
+    out["index fit"] = summarise(predict_targets(ship, fit, hsva, n_samples=n_samples, seed=seed).rows)
+    runs = {n: read_marin(n, model_scale=True, scale=MARIN_SCALE) for n in MARIN_RUNS}
+    base = prior.base
+    cov = pd.DataFrame(prior.covariance, index=list(prior.names), columns=list(prior.names))
+    params = ("Y_v", "Y_r", "N_v", "N_r", "gamma_R_minus", "gamma_R_plus")
+    result = calibrate(ship, base, cov.loc[list(params), list(params)], list(runs.values()), params,
+                       names=list(runs))
+    preds = predict(ship, result, [read_run(n) for n in HSVA_RUNS], list(HSVA_RUNS), n_samples=n_samples, seed=seed)
+    rows = []
+    for pr in preds:
+        for kind, index in (("os1", "overshoot_1_deg"), ("os2", "overshoot_2_deg")):
+            r = pr.indices.loc[index]
+            rows.append({"run": pr.name, "kind": kind, "units": "deg", "measured": r["measured"],
+                         "predicted": r["calibrated"], "inside": bool(r["inside"]),
+                         "halfwidth": (r["upper"] - r["lower"]) / 2, "parameter_halfwidth": (r["upper"] - r["lower"]) / 2,
+                         "discrepancy_halfwidth": 0.0, "diverged_samples": 0})
+    out["replay fit (heading, yaw rate, speed)"] = summarise(rows)
+    return out
+
+
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--json", action="store_true")
@@ -71,6 +105,8 @@ def main(argv=None) -> int:
     parser.add_argument("--scales", default="1,3,10", help="captive prior scales to cross-validate")
     parser.add_argument("--samples", type=int, default=200)
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--facility-only", action="store_true",
+                        help="only the facility hold-out: fit on MARIN's runs, predict HSVA's")
     args = parser.parse_args(argv)
     if not mmg.marin_run_path("tc_35").is_file():
         print(f"measured free-running data not found under {data_dir()} (set MMGUQ_DATA)", file=sys.stderr)
@@ -80,6 +116,13 @@ def main(argv=None) -> int:
     targets = measured_targets()
     n_samples = 40 if args.quick else args.samples
     results, rows_all = {}, {}
+    hmri = captive_prior("hmri", ship).extended(FITTED).subset(FITTED)
+    if args.facility_only:
+        from surrogate.index_fit import DEFAULT_PRIOR_SCALE
+
+        report = facility_holdout(ship, targets, hmri.scaled(DEFAULT_PRIOR_SCALE), n_samples, args.seed)
+        print(json.dumps(report, indent=1, default=float))
+        return 0
 
     def log(msg):
         print(f"[{time.perf_counter() - started:7.1f} s] {msg}", file=sys.stderr, flush=True)
@@ -89,7 +132,6 @@ def main(argv=None) -> int:
         results[name] = {"kind": "captive source", "prior": prior.label, **summarise(rows)}
         rows_all[name] = rows
         log(f"{name}: {results[name]['mae_deg']}")
-    hmri = captive_prior("hmri", ship).extended(FITTED).subset(FITTED)
     scales = [1.0] if args.quick else [float(s) for s in args.scales.split(",")]
     variants = {f"calibrated-hmri-x{s:g}": dict(prior=hmri.scaled(s)) for s in scales}
     if not args.quick:
@@ -106,7 +148,7 @@ def main(argv=None) -> int:
         rows_all[name] = rows
         log(f"{name}: {results[name]['mae_deg']} coverage {results[name]['coverage_95']:.2f}")
     calibrated = [n for n in results if n.startswith("calibrated")]
-    best_name = min(calibrated, key=lambda n: sum(results[n]["mae_deg"].values()))
+    best_name = min(calibrated, key=lambda n: results[n]["interval_score"])
     sources = [n for n in results if not n.startswith("calibrated")]
     best_source = min(sources, key=lambda n: sum(results[n]["mae_deg"].values()))
     best, base = results[best_name], results[best_source]

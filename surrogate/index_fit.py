@@ -17,11 +17,12 @@ saw with errors several times its parameter uncertainty (issue 15). Two reasons,
    more than the prior); the other directions stay at the prior and keep its variance.
 
 What no coefficient set explains is the **discrepancy**: one standard deviation per index kind
-(``os1``, ``os2``, ``advance``, ``tactical_diameter``), estimated from the leave-one-out residuals
-of the fit, e_i / (1 - h_ii) with h the hat matrix of the regularised linearised fit (the exact
-leave-one-out residual of the linear problem), pooled with a weak prior: ``NU0`` pseudo-observations
-at the published experimental uncertainty (REFERENCE §3: +-1 deg on overshoots, +-0.1 Lpp on
-advance and tactical diameter). The residual weights W are 1 / discrepancy^2, re-estimated and the
+(``os1``, ``os2``, ``advance``, ``tactical_diameter``), estimated from the fit's residuals e_i
+corrected by their leverage, sigma^2 = sum e_i^2 / sum (1 - h_ii) with h the hat matrix of the
+regularised linearised fit (E[e_i^2] = sigma^2 (1 - h_ii)), pooled with a weak prior: ``NU0``
+pseudo-observations at the published experimental uncertainty (REFERENCE §3: +-1 deg on overshoots,
++-0.1 Lpp on advance and tactical diameter). The exact leave-one-out residuals of the linearised
+fit, e_i / (1 - h_ii), are kept as ``loo_residuals``. The residual weights W are 1 / discrepancy^2, re-estimated and the
 fit repeated ``passes`` times. A prediction's band draws coefficient samples from the posterior
 (Laplace, in the fitted directions; the prior elsewhere), simulates them, and adds a Student-t
 discrepancy draw with the kind's degrees of freedom (NU0 + residuals of that kind): the band holds
@@ -377,12 +378,16 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
         e = y - f
         Hk = J.T @ (w[:, None] * J) + np.eye(keep)
         h = np.einsum("ij,jk,ik->i", J, np.linalg.inv(Hk), J) * w if keep else np.zeros_like(e)
-        loo = e / np.clip(1.0 - h, 1e-3, None)
+        leverage = np.clip(1.0 - h, 1e-3, None)
+        loo = e / leverage
         dof = {}
         for k in set(kinds):
+            # E[e_i^2] = sigma^2 (1 - h_ii): the residuals at the optimum, corrected by their leverage, estimate the
+            # discrepancy alone (the leave-one-out residuals would hold the parameter error too, which the
+            # prediction adds from the posterior)
             sel = np.array([kk == k for kk in kinds])
-            n_k = int(sel.sum())
-            disc[k] = math.sqrt((NU0 * PUBLISHED_UNCERTAINTY[k] ** 2 + float(np.sum(loo[sel] ** 2))) / (NU0 + n_k))
+            n_k = float(np.sum(leverage[sel]))
+            disc[k] = math.sqrt((NU0 * PUBLISHED_UNCERTAINTY[k] ** 2 + float(np.sum(e[sel] ** 2))) / (NU0 + n_k))
             dof[k] = NU0 + n_k
     # posterior in whitened coordinates: fitted directions from the data, the rest at the prior
     w = np.array([1.0 / disc[k] ** 2 for k in kinds])
@@ -471,8 +476,19 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
     return rows
 
 
+def interval_score(row: dict, level: float = 0.95) -> float:
+    """The interval score of a row's band (Gneiting & Raftery 2007, eq. 43), in units of the kind's
+    published experimental uncertainty: width plus 2/alpha times the miss; lower is better. It
+    rewards narrow bands and punishes misses, so a method cannot win it by covering with huge bands."""
+    alpha = 1.0 - level
+    lo, hi, y = row["lower"], row["upper"], row["measured"]
+    score = (hi - lo) + 2.0 / alpha * (max(lo - y, 0.0) + max(y - hi, 0.0))
+    return float(score / PUBLISHED_UNCERTAINTY[row["kind"]])
+
+
 def summarise(rows: Sequence[dict]) -> dict:
-    """Held-out metrics of prediction rows: MAE per kind, coverage of the bands, median half-widths."""
+    """Held-out metrics of prediction rows: MAE per kind, coverage of the bands, median half-widths,
+    the mean interval score (:func:`interval_score`)."""
     by = {}
     for r in rows:
         by.setdefault(r["kind"], []).append(r)
@@ -490,6 +506,7 @@ def summarise(rows: Sequence[dict]) -> dict:
         "median_discrepancy_halfwidth_deg": float(np.median([r["discrepancy_halfwidth"] for r in deg])) if deg else float("nan"),
         "median_band_width_lpp": float(np.median([r["halfwidth"] for r in rows if r["units"] == "Lpp"]))
         if any(r["units"] == "Lpp" for r in rows) else float("nan"),
+        "interval_score": float(np.mean([interval_score(r) for r in rows])) if rows else float("nan"),
         "n_indices": len(rows),
         "diverged_samples": int(sum(r["diverged_samples"] for r in rows)),
     }
