@@ -169,8 +169,26 @@ class _Signal:
 # --- the run, prepared once ------------------------------------------------------------------
 
 
-def _array(values: xr.DataArray) -> np.ndarray:
-    return np.asarray(values.transpose("sample", "time").values, dtype=float)
+def _row_sum(values: np.ndarray) -> np.ndarray:
+    """Sum over time, added in order: the points after a sample's window (zeros) leave it unchanged to the
+    last bit, however many a batch has (numpy's pairwise ``sum`` groups by the row's length)."""
+    return np.cumsum(values, axis=1)[:, -1] if values.shape[1] else np.zeros(values.shape[0])
+
+
+def _array(values: xr.DataArray, own: np.ndarray | None = None) -> np.ndarray:
+    """(sample, time) values; NaN outside ``own`` (the points of each sample's own run)."""
+    out = np.asarray(values.transpose("sample", "time").values, dtype=float)
+    return out if own is None else np.where(own, out, np.nan)
+
+
+def own_points(traj: xr.Dataset) -> np.ndarray | None:
+    """(sample, time) mask of each sample's own run: up to its ``end_time`` (a simulated batch runs on
+    until its last sample ends; those later points must not change a sample's indices). None: all points."""
+    if "end_time" not in traj:
+        return None
+    end = np.asarray(traj["end_time"].values, dtype=float)
+    time = np.asarray(traj["time"].values, dtype=float)
+    return np.isnan(end)[:, None] | (time[None, :] <= end[:, None])
 
 
 @dataclass(frozen=True)
@@ -197,16 +215,17 @@ class _Run:
         time = np.asarray(traj["time"].values, dtype=float)
         if time.size < 2 or not np.all(np.diff(time) > 0):
             raise ValueError(f"trajectory time must hold at least 2 strictly increasing values, got {time.size} values")
-        dxdt, dydt = (_array(velocity) for velocity in earth_velocities(traj))
-        r, u, v = _array(traj["r"]), _array(traj["u"]), _array(traj["v"])
+        own = own_points(traj)
+        dxdt, dydt = (_array(velocity, own) for velocity in earth_velocities(traj))
+        r, u, v = _array(traj["r"], own), _array(traj["u"], own), _array(traj["v"], own)
         no_slope = np.full_like(u, np.nan)
         diverged = np.asarray(traj["diverged"].values, dtype=bool) if "diverged" in traj else np.zeros(u.shape[0], bool)
         return cls(
             time=time,
-            psi=_Signal(time, _array(traj["psi"]), r),
-            x=_Signal(time, _array(traj["x"]), dxdt),
-            y=_Signal(time, _array(traj["y"]), dydt),
-            delta=_Signal(time, _array(traj["delta"]), no_slope),
+            psi=_Signal(time, _array(traj["psi"], own), r),
+            x=_Signal(time, _array(traj["x"], own), dxdt),
+            y=_Signal(time, _array(traj["y"], own), dydt),
+            delta=_Signal(time, _array(traj["delta"], own), no_slope),
             speed=np.hypot(u, v),
             yaw_rate=r,
             diverged=diverged,
@@ -259,7 +278,7 @@ def _approach_speed(run: _Run, execute: np.ndarray) -> np.ndarray:
     window &= np.isfinite(run.speed)
     count = window.sum(axis=1)
     with np.errstate(invalid="ignore"):
-        mean = np.where(window, run.speed, 0.0).sum(axis=1) / count
+        mean = _row_sum(np.where(window, run.speed, 0.0)) / count
     return np.where(count > 0, mean, at_execute)
 
 
@@ -298,8 +317,8 @@ def _steady_turn(run: _Run, turned: _Signal, execute: np.ndarray, direction: np.
     window = turning & (run.time >= turned.first_crossing(start, execute)[:, None]) & long_enough[:, None]
     count = window.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
-        speed = np.where(window, run.speed, 0.0).sum(axis=1) / count
-        yaw_rate = np.where(window, direction[:, None] * run.yaw_rate, 0.0).sum(axis=1) / count
+        speed = _row_sum(np.where(window, run.speed, 0.0)) / count
+        yaw_rate = _row_sum(np.where(window, direction[:, None] * run.yaw_rate, 0.0)) / count
     return np.where(count > 0, speed, np.nan), np.where(count > 0, yaw_rate, np.nan)
 
 

@@ -82,14 +82,15 @@ def simulate(
     t_end = m.time_limit() if time_limit is None else float(time_limit)
 
     if n_P is None:
+        # a sample without a self-propulsion point (NaN R0, t_P >= 1, ...) is flagged, not fatal
         n_P = self_propulsion_rps(p, coef.columns())
-        bad = ~np.isfinite(n_P) | (n_P <= 0)
-        if bad.any():
-            raise ValueError(
-                f"no self-propulsion point at U0 = {p.U0} m/s for samples {np.flatnonzero(bad)[:10].tolist()} "
-                "(check R0, t_P, w_P0 and k0..k2, or give n_P)"
-            )
-    n_P = np.broadcast_to(np.asarray(n_P, dtype=float), (n,)).copy()
+        no_point = ~np.isfinite(n_P) | (n_P <= 0)
+        n_P = np.where(no_point, 1.0, n_P)  # a placeholder: those samples are never stepped
+    else:
+        n_P = np.broadcast_to(np.asarray(n_P, dtype=float), (n,)).copy()
+        if not (np.isfinite(n_P).all() and (n_P > 0).all()):
+            raise ValueError(f"n_P (propeller revolutions) must be a positive number of 1/s, got {n_P[~(n_P > 0)][0]!r}")
+        no_point = np.zeros(n, dtype=bool)
     rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
     if not rate > 0:
         raise ValueError(f"rudder rate must be positive (deg/s), got {rate}")
@@ -103,7 +104,8 @@ def simulate(
         part = coef.select(rows)
         rk4 = stepper(backend, p, part, n_P[rows], force_model, device=device)
         rudder = RudderState.at_rest(part.n_samples, command, rate_rad_s)
-        return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, u_floor, r_limit)
+        return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, u_floor, r_limit,
+                    no_point[rows])
 
     if threads is None:
         # numpy's many short loops per step contend for the GIL; the compiled step runs without it
@@ -142,9 +144,10 @@ def simulate(
     done = np.concatenate([r.done for r in runs])
     diverged_time = np.concatenate([r.diverged_time for r in runs])
     reason = np.concatenate([r.reason for r in runs])
+    end_time = np.concatenate([r.end_time for r in runs])
     names = ("u", "v", "r", "x", "y", "psi", "delta")
     arrays = {name: data[i] for i, name in enumerate(names)}
-    arrays["n_P"] = np.repeat(n_P[:, None], data.shape[-1], axis=1)
+    arrays["n_P"] = np.repeat(np.where(no_point, np.nan, n_P)[:, None], data.shape[-1], axis=1)
     attrs = {
         "ship": ship.name,
         "coefficient_set": ship.coefficient_set if coefficients is None else "batch",
@@ -160,6 +163,9 @@ def simulate(
     }
     ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
     ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
+    ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at "
+                                           "which its stopping rule was met (NaN: it ran to the end); later points "
+                                           "are there only because other samples of the batch ran on"})
     return ds
 
 
@@ -187,7 +193,7 @@ class _Run:
     """The time loop over one batch (or one thread's share of it): state, rudder, flags, saved states."""
 
     def __init__(self, m: Manoeuvre, rk4, rudder: RudderState, U0: float, dt: float, save_every: int,
-                 n_steps: int, u_floor: float, r_limit: float):
+                 n_steps: int, u_floor: float, r_limit: float, no_point: np.ndarray | None = None):
         self.m, self.rk4, self.rudder = m, rk4, rudder
         self.dt, self.save_every, self.n_steps = dt, save_every, n_steps
         self.u_floor, self.r_limit = u_floor, r_limit
@@ -198,6 +204,11 @@ class _Run:
         self.done = np.zeros(n, dtype=bool)
         self.diverged_time = np.full(n, np.nan)
         self.reason = np.full(n, "", dtype=object)
+        self.end_time = np.full(n, np.nan)
+        if no_point is not None and no_point.any():
+            self.alive[no_point] = False
+            self.reason[no_point] = "no-self-propulsion"
+            self.diverged_time[no_point] = 0.0
         self.k, self.t = 0, 0.0
         self.saved_t = [0.0]
         self.saved = [self._snapshot()]
@@ -257,7 +268,10 @@ class _Run:
                 self.k, self.t = k, t_new
                 if k % self.save_every == 0 or k == self.n_steps:
                     self._save()
-                self.done |= m.finished(t_new, state, rudder)
+                    # a sample ends on a saved point, so its own run, alone or in any batch, has the same points
+                    ended = m.finished(t_new, state, rudder) & ~self.done
+                    self.end_time[ended] = t_new
+                    self.done |= ended
                 if progress is not None and k % 200 == 0:
                     progress(k / self.n_steps)
                 if until is None and (self.done | ~alive).all():

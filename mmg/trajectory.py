@@ -14,7 +14,8 @@ n_P        s-1      propeller revolutions
 =========  =======  ===================================================
 
 Per sample: ``diverged`` (bool), ``diverged_time`` (s, NaN where the run did not diverge) and
-``diverged_reason`` (``""``, ``"non-finite"``, ``"speed-collapse"``, ``"yaw-runaway"``).
+``diverged_reason`` (``""``, ``"non-finite"``, ``"speed-collapse"``, ``"yaw-runaway"``,
+``"no-self-propulsion"``); a simulated run also has ``end_time`` (s, the end of the sample's own run).
 Attributes: ``ship``, ``Lpp`` [m], ``U0`` [m/s] (approach speed), ``manoeuvre`` (``turning``,
 ``zigzag``, ``spiral``, ``pullout``, ``straight``), manoeuvre parameters (``rudder_angle_deg``,
 ``heading_angle_deg``, ``first_rudder``), ``execute_time`` [s] (when the rudder starts to move),
@@ -39,7 +40,7 @@ VARIABLES = {
     "n_P": ("s-1", "propeller revolutions"),
 }
 
-DIVERGENCE_REASONS = ("", "non-finite", "speed-collapse", "yaw-runaway")
+DIVERGENCE_REASONS = ("", "non-finite", "speed-collapse", "yaw-runaway", "no-self-propulsion")
 
 
 def make_trajectory(
