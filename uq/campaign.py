@@ -17,6 +17,13 @@ temporary file renamed into place), in a folder named by a hash of the campaign'
 (the model's fields, the inputs, the chunk size). A campaign killed midway and started again with
 the same arguments loads its finished chunks and evaluates only the rest. The hash covers the
 arguments, not the code: delete the folder after changing the simulator.
+
+A campaign holds a lock on its folder (``campaign.lock``, an advisory ``flock`` that dies with
+its process) while it runs. A second campaign with the same arguments waits for the first (up to
+``lock_timeout`` seconds, default: as long as it takes), then reuses its chunks and evaluates
+none again; after ``lock_timeout`` it refuses with a :class:`CampaignError` naming the folder and
+the process holding it. At start-up only the temporary files of writers no longer running are
+removed.
 """
 
 from __future__ import annotations
@@ -39,7 +46,7 @@ import numpy as np
 import xarray as xr
 
 from mmg.coefficients import Coefficients
-from mmg.fileio import write_text_atomic
+from mmg.fileio import TEMPORARY_MARK, write_text_atomic, writer_pid
 from mmg.trajectory import save_netcdf
 
 FORMAT_VERSION = 1
@@ -312,6 +319,72 @@ def executor_for(executor="local", scheduler=None, workers: int | None = None):
         yield ex
 
 
+# --- the folder lock -------------------------------------------------------------------------
+
+LOCK_NAME = "campaign.lock"
+
+
+def _process_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+def remove_dead_temporaries(folder: Path, pattern: str = ".*") -> list[Path]:
+    """Remove the temporary files (:func:`mmg.fileio.temporary_path`) in ``folder`` whose writer is no
+    longer running; a live writer's are left alone. Returns the removed paths."""
+    removed = []
+    for tmp in folder.glob(f"{pattern}{TEMPORARY_MARK}*"):
+        pid = writer_pid(tmp)
+        if pid is None or (pid != os.getpid() and not _process_alive(pid)):
+            tmp.unlink(missing_ok=True)
+            removed.append(tmp)
+    return removed
+
+
+@contextmanager
+def folder_lock(folder: Path, label: str = "campaign", timeout: float | None = None, poll_s: float = 0.1):
+    """Hold the lock of a campaign folder; wait for another holder up to ``timeout`` seconds (None: no limit)."""
+    try:
+        import fcntl
+    except ImportError:  # no flock (Windows): campaigns sharing a folder are not serialised
+        yield
+        return
+    path = Path(folder) / LOCK_NAME
+    with open(path, "a+") as fh:
+        try:
+            fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            fh.seek(0)
+            holder = fh.read().strip() or "?"
+            print(f"{label}: {folder} is in use by process {holder}; waiting for it (its chunks will be reused)",
+                  file=sys.stderr)
+            deadline = math.inf if timeout is None else time.monotonic() + float(timeout)
+            while True:
+                try:
+                    fcntl.flock(fh, fcntl.LOCK_EX | fcntl.LOCK_NB)
+                    break
+                except BlockingIOError:
+                    if time.monotonic() >= deadline:
+                        raise CampaignError(
+                            f"{label}: the campaign folder {folder} is in use by process {holder} (a campaign with "
+                            f"the same arguments); waited {timeout:g} s. Wait for it to finish, or give another workdir"
+                        ) from None
+                    time.sleep(poll_s)
+        try:
+            fh.seek(0)
+            fh.truncate()
+            fh.write(f"{os.getpid()}\n")
+            fh.flush()
+            yield
+        finally:
+            fcntl.flock(fh, fcntl.LOCK_UN)
+
+
 # --- the campaign ----------------------------------------------------------------------------
 
 
@@ -331,6 +404,7 @@ class Campaign:
     name: str = "campaign"
     n_samples: int | None = None
     key: str | None = None
+    lock_timeout: float | None = None
     evaluated: list = dataclasses.field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self):
@@ -414,11 +488,19 @@ class Campaign:
         ``progress(done, total)`` is called in samples. ``self.evaluated`` lists the chunks this
         call evaluated (the others came from the workdir).
         """
+        if self.folder is None:
+            return self._run(executor, scheduler, workers, progress, manifest)
+        try:
+            self.folder.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise CampaignError(f"{self.name}: cannot create the campaign folder {self.folder} ({exc.strerror})") from None
+        with folder_lock(self.folder, self.name, self.lock_timeout):
+            return self._run(executor, scheduler, workers, progress, manifest)
+
+    def _run(self, executor, scheduler, workers, progress, manifest) -> xr.Dataset:
         results: dict[int, xr.Dataset] = {}
         if self.folder is not None:
-            self.folder.mkdir(parents=True, exist_ok=True)
-            for stale in self.folder.glob(".chunk-*.tmp-*"):
-                stale.unlink(missing_ok=True)
+            remove_dead_temporaries(self.folder)
             self._write_manifest(manifest)
             for index in self.finished_chunks():
                 ds = self._load(index)
