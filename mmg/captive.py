@@ -271,8 +271,17 @@ def validate(frame: pd.DataFrame, source: str = "<frame>", *, allow_small_angles
     return out
 
 
+# How a frame's rudder normal force F'_N is had: its own column F_N_prime ("measured"), or from the
+# rudder's force Y'_R in rudder axes (F_N = -Y_R) or X'_R, Y'_R in ship axes. A frame records its
+# convention in attrs["rudder_force"], so a file written once is identified the same way later.
+RUDDER_FORCE_CONVENTIONS = ("measured", "rudder_axes", "ship_axes")
+
+
 def _validated_attrs(raw: dict, source: str) -> dict:
     attrs = copy.deepcopy(dict(raw or {}))
+    if "rudder_force" in attrs and attrs["rudder_force"] not in RUDDER_FORCE_CONVENTIONS:
+        raise CaptiveDataError(f"{source}: attrs['rudder_force'] is {attrs['rudder_force']!r}, expected one of "
+                               f"{', '.join(RUDDER_FORCE_CONVENTIONS)}")
     for key, expected in (("normalisation", NORMALISATION), ("sign_convention", SIGN_CONVENTION)):
         value = attrs.setdefault(key, expected)
         if str(value) != expected:

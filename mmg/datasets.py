@@ -9,6 +9,7 @@ from pathlib import Path
 
 from mmg import coeffile
 from mmg.coefficients import PARAMETERS, Coefficients
+from mmg.plausibility import check_ship
 from mmg.ship import Particulars, Ship
 
 
@@ -102,6 +103,10 @@ def load_ship(name: str = "kvlcc2-l7", coefficients: str | Coefficients | None =
     The ship file's ``[coefficient_overrides]`` (scale-dependent values such as w_P0) are applied to
     named sets, not to a :class:`Coefficients` given directly.
     """
+    if not isinstance(name, (str, Path)):
+        raise TypeError(f"ship must be a ship name ({', '.join(_ship_files())}) or a ship .toml path, "
+                        f"got {type(name).__name__}")
+    name = str(name)
     files = _ship_files()
     path = files.get(name)
     if path is None:
@@ -131,7 +136,7 @@ def load_ship(name: str = "kvlcc2-l7", coefficients: str | Coefficients | None =
         overrides, _ = _values(doc.get("coefficient_overrides", {}), path, "coefficient_overrides")
         if overrides:
             coef = coef.replace(**overrides)
-    return Ship(
+    ship = Ship(
         name=str(doc.get("name", path.stem)),
         particulars=particulars,
         coefficients=coef,
@@ -139,3 +144,5 @@ def load_ship(name: str = "kvlcc2-l7", coefficients: str | Coefficients | None =
         description=str(doc.get("description", "")),
         sources=sources,
     )
+    check_ship(ship)  # warnings only: a Froude number or coefficients outside the known ranges
+    return ship

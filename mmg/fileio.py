@@ -51,6 +51,12 @@ def check_writable(path: str | os.PathLike, what: str = "output") -> Path:
         raise ValueError(f"{what} {path}: cannot create the folder {folder} ({exc.strerror})") from None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise ValueError(f"{what} {path}: the folder {folder} is not writable")
+    probe = temporary_path(path)
+    try:  # os.access does not know read-only mounts and special file systems: try it
+        probe.touch(exist_ok=False)
+    except OSError as exc:
+        raise ValueError(f"{what} {path}: cannot write in the folder {folder} ({exc.strerror})") from None
+    probe.unlink(missing_ok=True)
     return path
 
 

@@ -67,6 +67,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -75,6 +76,7 @@ import xarray as xr
 from mmg.fileio import atomic_write
 from mmg.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir, hsva_run_path, marin_run_path
 from mmg.indices import approach_speed, execute_time
+from mmg.plausibility import PlausibilityWarning, headings_look_like_radians
 from mmg.trajectory import make_trajectory
 
 MARIN_SCALE = 45.714
@@ -91,12 +93,19 @@ CSV_TITLE = "# mmg-uq free-running run (format: mmg.freerunning module docstring
 
 
 def _read_lines(path: Path, what: str) -> list[str]:
+    if path.is_dir():
+        raise ValueError(f"{path} is a folder; expected a {what}")
     try:
-        return path.read_text().splitlines()
+        return path.read_text(encoding="utf-8").splitlines()
     except FileNotFoundError:
         raise FileNotFoundError(
             f"{what} not found: {path} (data directory: {data_dir()}; set MMGUQ_DATA to change it)"
         ) from None
+    except UnicodeDecodeError as exc:
+        raise ValueError(f"{path}: not a text file (byte 0x{exc.object[exc.start]:02x} at position {exc.start}); "
+                         f"expected a {what}") from None
+    except PermissionError:
+        raise ValueError(f"{path}: cannot be read (permission denied); expected a readable {what}") from None
 
 
 def _parse_rows(path: Path, lines: list[str], first_line: int, delimiter: str, columns: tuple[str, ...]) -> np.ndarray:
@@ -121,9 +130,22 @@ def _parse_rows(path: Path, lines: list[str], first_line: int, delimiter: str, c
             raise ValueError(
                 f"{path}, line {number}, column {bad + 1} ({columns[bad]}): not a number: {fields[bad].strip()!r}"
             ) from None
+        if not all(math.isfinite(x) for x in rows[-1]):
+            bad = next(i for i, x in enumerate(rows[-1]) if not math.isfinite(x))
+            raise ValueError(f"{path}, line {number}, column {bad + 1} ({columns[bad]}): {fields[bad].strip()!r} "
+                             "is not a finite number")
     if not rows:
         raise ValueError(f"{path}: no data rows (expected {len(columns)} {separator}-separated columns: {', '.join(columns)})")
     return np.array(rows)
+
+
+def _check_time(path: Path, time: np.ndarray, first_line: int, column: str) -> None:
+    """Time must increase strictly, row by row (the error names the first line where it does not)."""
+    steps = np.diff(time)
+    if (steps <= 0).any():
+        i = int(np.argmax(steps <= 0))
+        raise ValueError(f"{path}, line {first_line + i + 1}, column {column}: time {time[i + 1]:g} s does not "
+                         f"increase from the previous line's {time[i]:g} s (expected strictly increasing times)")
 
 
 def _is_number(text: str) -> bool:
@@ -150,8 +172,10 @@ def _finish(ds: xr.Dataset, attrs: dict) -> xr.Dataset:
 
 
 def _marin_path(path_or_run) -> Path:
-    if isinstance(path_or_run, str) and path_or_run in MARIN_RUNS:
-        return marin_run_path(path_or_run)
+    # a run name (tc_35, zz_-20), given as a str or a Path, unless a file of that name is here
+    name = str(path_or_run)
+    if name in MARIN_RUNS and not Path(name).exists():
+        return marin_run_path(name)
     return Path(path_or_run)
 
 
@@ -336,6 +360,12 @@ def read_csv_run(path, **attrs) -> xr.Dataset:
         )
     table = _parse_rows(path, lines[number + 1:], number + 2, ",", names)
     column = {name: table[:, names.index(name)] for name in CSV_COLUMNS}
+    _check_time(path, column["time_s"], number + 2, "time_s")
+    if headings_look_like_radians(column["psi_deg"], column["delta_deg"]):
+        warnings.warn(
+            f"{path}: column psi_deg spans only {np.ptp(column['psi_deg']):.3g} over the run while the rudder "
+            f"moves {np.ptp(column['delta_deg']):.3g}: the headings look like radians (expected degrees; "
+            "multiply by 180/pi), and the indices will be NaN", PlausibilityWarning, stacklevel=2)
 
     header.update(attrs)
     if "Lpp" not in header:

@@ -151,6 +151,7 @@ def read_hmri(path: str | Path | None = None, *, pmm_phases_deg=(0.0, 180.0)) ->
         "rho": p.rho,
         "source": f"{SOURCE}: {folder}",
         "ship": SHIP,
+        "rudder_force": "rudder_axes",  # the sheets give the rudder's force in its own axes: F'_N = -Y'_R
         "self_propulsion": _self_propulsion(folder, p),
         "pmm_phases_deg": [float(p) for p in np.atleast_1d(pmm_phases_deg)],
         "units": {"pmm_amplitude": "1 (v'_a or r'_a)", "pmm_omega_prime": "1 (omega Lpp / U)", "pmm_phase_deg": "deg"},

@@ -68,6 +68,11 @@ def simulate(
     thread and one inside campaign workers; one for numpy and torch). ``device`` is the torch backend's (default CUDA
     when available, else CPU). The result does not depend on either.
     """
+    if not isinstance(ship, Ship):
+        raise TypeError(f"ship must be an mmg.Ship (mmg.load_ship('kvlcc2-l7')), got {type(ship).__name__}")
+    if manoeuvre is not None and not isinstance(manoeuvre, Manoeuvre):
+        raise TypeError(f"manoeuvre must be an mmg.manoeuvres.Manoeuvre (Turning(35), ZigZag(20, 20), ...), "
+                        f"got {manoeuvre!r}")
     p = ship.particulars
     coef = _as_batch(ship, coefficients)
     n = coef.n_samples
@@ -92,8 +97,8 @@ def simulate(
             raise ValueError(f"n_P (propeller revolutions) must be a positive number of 1/s, got {n_P[~(n_P > 0)][0]!r}")
         no_point = np.zeros(n, dtype=bool)
     rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
-    if not rate > 0:
-        raise ValueError(f"rudder rate must be positive (deg/s), got {rate}")
+    if not (rate > 0 and math.isfinite(rate)):
+        raise ValueError(f"rudder rate must be a positive number of deg/s, got {rate}")
     u_floor = speed_floor * p.U0
     r_limit = yaw_rate_limit * p.U0 / p.Lpp
     n_steps = int(math.ceil(t_end / dt - 1e-9))

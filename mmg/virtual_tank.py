@@ -20,6 +20,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
 import pandas as pd
 
@@ -168,6 +170,18 @@ class MeasurementModel:
     absolute: float | dict = 0.0
     bias: dict = field(default_factory=dict)
     discrepancy: float = 0.0
+
+    def __post_init__(self):
+        from mmg.plausibility import check_noise
+
+        for what, level in (("relative noise", self.relative), ("absolute noise", self.absolute)):
+            for channel, value in (level.items() if isinstance(level, dict) else [("every channel", level)]):
+                if not (isinstance(value, (int, float)) and math.isfinite(value) and value >= 0):
+                    raise ValueError(f"{what} ({channel}) must be a non-negative number, got {value!r}")
+                if what == "relative noise":
+                    check_noise(float(value), f"{what} ({channel})")
+        if not (isinstance(self.discrepancy, (int, float)) and math.isfinite(self.discrepancy)):
+            raise ValueError(f"discrepancy must be a finite number, got {self.discrepancy!r}")
 
     def sigma(self, channel: str, values: np.ndarray) -> np.ndarray:
         rel = self.relative.get(channel, 0.0) if isinstance(self.relative, dict) else self.relative

@@ -5,7 +5,9 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import shutil
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +15,99 @@ import numpy as np
 
 class UsageError(Exception):
     """Bad input: reported as one line, exit status 2."""
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with its errors on one line (``mmguq: error: ...``), exit status 2."""
+
+    def error(self, message):
+        print(f"mmguq: error: {message} (see: {self.prog} --help)", file=sys.stderr)
+        raise SystemExit(2)
+
+
+# output suffixes each command's writer takes (checked before any work)
+_SUFFIXES = {
+    ("simulate", "out"): (".nc",), ("simulate", "plot"): (".png", ".svg", ".pdf"),
+    ("captive", "out"): (".csv", ".nc"), ("identify", "out"): (".toml",), ("calibrate", "out"): (".toml",),
+    ("sobol", "out"): (".nc",), ("montecarlo", "out"): (".nc",),
+}
+
+
+def _check_outputs(args) -> None:
+    """Every output can be written, checked before any work: the folder exists (or is made) and is writable,
+    the path is not a folder, and its suffix is one the writer takes."""
+    from mmg.fileio import check_writable
+
+    if args.command == "report":
+        out = Path(args.out)
+        if out.exists() and not out.is_dir():
+            raise UsageError(f"--out {out} is a file; expected a folder for the report")
+        check_writable(out / "index.md", "--out")
+        return
+    for attr in ("out", "plot"):
+        path = getattr(args, attr, None)
+        if path is None:
+            continue
+        path, allowed = Path(path), _SUFFIXES.get((args.command, attr))
+        if allowed and path.suffix.lower() not in allowed and not path.is_dir():
+            raise UsageError(f"--{attr} {path}: expected a {' or '.join(allowed)} file, got {path.suffix or 'no suffix'!r}")
+        check_writable(path, f"--{attr}")
+
+
+def _check_arguments(args) -> None:
+    """Impossible numbers refused before any work, each naming its option and what it must be."""
+    from mmg.plausibility import check_positive
+
+    def positive(option, unit):
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        if value is not None:
+            check_positive(option, value, unit)
+
+    def at_least(option, low):
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        if value is not None and not value >= low:
+            raise UsageError(f"{option} must be at least {low}, got {value}")
+
+    def finite(option):
+        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
+        if value is not None and not math.isfinite(value):
+            raise UsageError(f"{option} must be a finite number, got {value}")
+
+    positive("--rps", "1/s (propeller revolutions)")
+    positive("--rudder-rate", "deg/s")
+    positive("--hold-lengths", "ship lengths")
+    positive("--prior-std", "(relative standard deviation)")
+    positive("--until-heading", "deg")
+    for option in ("--rudder", "--angle", "--heading", "--max-rudder", "--discrepancy"):
+        finite(option)
+    for option, low in (("--overshoots", 1), ("--chunk-size", 1), ("--workers", 1), ("--seed", 0),
+                        ("--samples", 1), ("--n-bootstrap", 2), ("--members", 1)):
+        at_least(option, low)
+    if args.command in ("simulate", "sobol", "montecarlo"):
+        kind = args.manoeuvre
+        if kind in ("turning", "pullout") and getattr(args, "rudder", None) == 0:
+            raise UsageError("--rudder must be a non-zero angle in deg (positive to starboard): a turn needs a rudder")
+        if kind == "zigzag" and args.angle == 0:
+            raise UsageError("--angle (zig-zag rudder angle a) must be a non-zero angle in deg")
+        if kind == "zigzag" and args.heading == 0:
+            raise UsageError("--heading (zig-zag heading change b) must be a non-zero angle in deg")
+        if kind == "spiral" and args.max_rudder == 0:
+            raise UsageError("--max-rudder must be a non-zero angle in deg")
+    if args.command == "montecarlo":
+        at_least("--n", 2)
+    if args.command == "sobol":
+        at_least("--n", 1)
+        if not 0 <= args.max_failed <= 1:
+            raise UsageError(f"--max-failed must be a share in [0, 1], got {args.max_failed:g}")
+    scheduler = getattr(args, "scheduler", None)
+    if scheduler is not None and not _looks_like_address(scheduler):
+        raise UsageError(f"--scheduler {scheduler!r}: expected a Dask scheduler address such as tcp://host:8786")
+
+
+def _looks_like_address(text: str) -> bool:
+    import re
+
+    return bool(re.fullmatch(r"(tcp|tls|ws|wss|ucx|inproc)://[^\s/]+(:\d+)?/?|[\w.\-\[\]:]+:\d+", text))
 
 
 def _ship(args):
@@ -250,18 +345,34 @@ def _uq_inputs(args):
     space = space_from_options(ship.coefficients, spread=args.spread, path=args.from_file,
                                kind=args.distribution, parameters=args.parameters.split(",") if args.parameters else None)
     workdir = args.workdir if args.workdir else Path(str(args.out) + ".parts")
+    if workdir.exists() and not workdir.is_dir():
+        raise UsageError(f"--workdir {workdir} is a file; expected a folder for the campaign's chunks")
     return ship, _uq_manoeuvre(args), space, workdir
+
+
+@contextmanager
+def _campaign_folder(args, workdir: Path):
+    """On a failure (not an interruption, which a rerun resumes), remove the default OUT.parts folder this
+    run made: its chunks came from inputs that failed and no rerun will resume them."""
+    made = args.workdir is None and not workdir.exists()
+    try:
+        yield
+    except Exception:
+        if made:
+            shutil.rmtree(workdir, ignore_errors=True)
+        raise
 
 
 def cmd_sobol(args) -> int:
     from uq import run_sobol, save
 
     ship, manoeuvre, space, workdir = _uq_inputs(args)
-    ds = run_sobol(ship, manoeuvre, space, args.n, args.seed, second_order=args.second_order,
-                   chunk_size=args.chunk_size, scheduler=args.scheduler, workdir=workdir,
-                   progress=not args.no_progress, groups=not args.no_groups, max_failed=args.max_failed,
-                   workers=args.workers)
-    save(ds, args.out)
+    with _campaign_folder(args, workdir):
+        ds = run_sobol(ship, manoeuvre, space, args.n, args.seed, second_order=args.second_order,
+                       chunk_size=args.chunk_size, scheduler=args.scheduler, workdir=workdir,
+                       progress=not args.no_progress, groups=not args.no_groups, max_failed=args.max_failed,
+                       workers=args.workers)
+        save(ds, args.out)
     ranked = ds["ST"].to_pandas()
     print(f"wrote {args.out}; total-order indices (largest first):")
     for output in ranked.index:
@@ -270,14 +381,29 @@ def cmd_sobol(args) -> int:
     return 0
 
 
+def _check_failures(ds, label: str) -> None:
+    """All samples failed: an error (nothing to summarise); some: a warning with the reasons."""
+    import warnings
+
+    n, failed = int(ds.attrs.get("N", ds.sizes.get("sample", 0))), int(ds.attrs.get("n_failed", 0))
+    reasons = ds.attrs.get("diverged_reasons", "{}")
+    if n and failed >= n:
+        raise UsageError(f"{label}: all {n} samples failed (diverged: {reasons}); nothing to summarise. "
+                         "Is --spread too wide (a spread above 100 % lets coefficients change sign)?")
+    if failed:
+        warnings.warn(f"{label}: {failed} of {n} samples failed (diverged: {reasons}); the statistics use the others")
+
+
 def cmd_montecarlo(args) -> int:
     from uq import run_montecarlo, save
 
     ship, manoeuvre, space, workdir = _uq_inputs(args)
-    ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, chunk_size=args.chunk_size,
-                        scheduler=args.scheduler, workdir=workdir, progress=not args.no_progress,
-                        workers=args.workers)
-    save(ds, args.out)
+    with _campaign_folder(args, workdir):
+        ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, chunk_size=args.chunk_size,
+                            scheduler=args.scheduler, workdir=workdir, progress=not args.no_progress,
+                            workers=args.workers)
+        _check_failures(ds, "montecarlo")
+        save(ds, args.out)
     print(f"wrote {args.out}; mean and 95 % interval:")
     for output in ds["output"].values:
         s = ds.sel(output=output)
@@ -369,7 +495,8 @@ def _add_ship_options(p):
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="mmguq", description="MMG manoeuvring prediction with uncertainty")
+    parser = _Parser(prog="mmguq", description="MMG manoeuvring prediction with uncertainty "
+                                                "(--debug anywhere: show the traceback of a failure)")
     sub = parser.add_subparsers(dest="command", required=True)
 
     sim = sub.add_parser("simulate", help="simulate a standard manoeuvre")
@@ -483,21 +610,63 @@ def build_parser() -> argparse.ArgumentParser:
     cal.set_defaults(func=cmd_calibrate)
 
     ind = sub.add_parser("indices", help="indices and IMO verdict of a measured run (MARIN .dat or CSV)")
-    ind.add_argument("file", type=Path)
+    ind.add_argument("file", help="a run file (MARIN .dat or CSV) or a MARIN run name (tc_35, zz_-20, ...)")
     ind.add_argument("--json", action="store_true")
     ind.set_defaults(func=cmd_indices)
     return parser
 
 
+def _message(exc: BaseException) -> str:
+    """One line for any failure: what was wrong, from the exception that said so."""
+    if isinstance(exc, KeyError) and exc.args:
+        text = str(exc.args[0])
+    elif isinstance(exc, OSError) and exc.filename is not None and exc.strerror:
+        text = f"{exc.filename}: {exc.strerror}"
+    else:
+        text = str(exc)
+    known = (UsageError, ValueError, KeyError, OSError, TypeError, RuntimeError)
+    if not isinstance(exc, known) or not text:
+        text = f"{type(exc).__name__}: {text} (an internal error; rerun with --debug for the traceback)"
+    return " ".join(text.split())
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"mmguq: warning: {' '.join(str(message).split())}", file=sys.stderr)
+
+
 def main(argv=None) -> int:
+    """``mmguq``: every failure is one line on stderr and exit status 2 (``--debug``: with the traceback)."""
+    import warnings
+
+    argv = list(sys.argv[1:] if argv is None else argv)
+    debug = "--debug" in argv
+    argv = [a for a in argv if a != "--debug"]
     parser = build_parser()
-    args = parser.parse_args(argv)
     try:
-        return args.func(args)
-    except (UsageError, ValueError, KeyError, FileNotFoundError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        print(f"mmguq: error: {message}", file=sys.stderr)
+        args = parser.parse_args(argv)
+    except SystemExit as exc:  # --help (0) or a usage error, already printed on one line (2)
+        return int(exc.code or 0)
+    shown = warnings.showwarning
+    warnings.showwarning = _show_warning
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("default")
+            warnings.showwarning = _show_warning
+            _check_arguments(args)
+            _check_outputs(args)
+            return args.func(args)
+    except KeyboardInterrupt:
+        print("mmguq: interrupted", file=sys.stderr)
+        return 130
+    except Exception as exc:  # the one error boundary
+        if debug:
+            import traceback
+
+            traceback.print_exc()
+        print(f"mmguq: error: {_message(exc)}", file=sys.stderr)
         return 2
+    finally:
+        warnings.showwarning = shown
 
 
 if __name__ == "__main__":

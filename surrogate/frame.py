@@ -16,6 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import pandas as pd
 
+from mmg.captive import RUDDER_FORCE_CONVENTIONS
 from surrogate.errors import CaptiveDataError
 
 CHANNELS = ("X_prime", "Y_prime", "N_prime", "F_N_prime", "T_prime", "K_T")
@@ -31,7 +32,7 @@ GROUP_COLUMNS = {
 GROUP_ORDER = ("open_water", "resistance", "rudder", "hull")
 DEFAULT_HULL_TESTS = ("drift", "yaw", "yaw_drift")
 DEFAULT_RUDDER_TESTS = ("rudder",)
-RUDDER_FORCE_MODES = ("measured", "rudder_axes", "ship_axes")
+RUDDER_FORCE_MODES = RUDDER_FORCE_CONVENTIONS
 SPEED_TOLERANCE = 0.02
 KINEMATICS = ("v", "r", "delta", "U")
 """Row conditions a group may carry (u' = cos(beta) follows from v'); ``U`` only where the speed varies."""

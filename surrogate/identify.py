@@ -13,6 +13,8 @@ import numpy as np
 import pandas as pd
 from sklearn.model_selection import GridSearchCV, StratifiedKFold
 
+from mmg.plausibility import check_identified
+
 from surrogate.ann import ANN
 from surrogate.errors import CaptiveDataError
 from surrogate.least_squares import LeastSquares
@@ -106,5 +108,9 @@ def identify(frame_or_path, method: str = "lsq", seed: int = 1, **options):
         est = cls(**params).fit(frame)
         est.cv_best_params_ = dict(search.best_params_)
         est.cv_results_ = pd.DataFrame(search.cv_results_)
-        return est
-    return cls(**params).fit(frame)
+    else:
+        est = cls(**params).fit(frame)
+    if est.model_ == "mmg":
+        # warnings: an identified R0 <= 0, a coefficient outside the merchant-hull ranges
+        check_identified({k: float(v) for k, v in dict(est.coefficients_).items()}, f"identified by {method}")
+    return est

@@ -28,9 +28,30 @@ from surrogate.base import Identifier
 from surrogate.errors import IdentifiabilityError
 from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, SPEED_TOLERANCE
 from surrogate.pipeline import run_regressions
+from surrogate.propagation import propagate
 from surrogate.solvers import LeastSquaresSolver, SupportVectorSolver
 
 LEAST_SQUARES_REGRESSIONS = ("propeller", "resistance")
+
+
+def _without_collapse(cov: pd.DataFrame, groups, regs, sequence, prior, absent_tests) -> tuple[pd.DataFrame, list]:
+    """A bootstrap covariance whose variances did not collapse: a coefficient the bootstrap cannot spread (its
+    group has one distinct condition, e.g. a single resistance test) gets the least-squares variance linearised
+    from the residuals (:func:`surrogate.propagation.propagate`) and no covariance with the others, instead of a
+    variance of rounding size that claims certainty the data do not give."""
+    solver = LeastSquaresSolver()
+    fit = run_regressions(groups, regs, solver, prior.constants, prior.values, absent_tests)
+    prop = propagate(fit, solver, None, sequence)
+    lsq = pd.Series(np.sqrt(np.clip(np.diag(prop.covariance), 0, None)), index=prop.names)
+    std = np.sqrt(np.clip(np.diag(cov.to_numpy()), 0, None))
+    floored = [n for n, sd in zip(cov.index, std) if n in lsq and np.isfinite(lsq[n]) and sd <= 1e-6 * lsq[n]]
+    if floored:
+        cov = cov.copy()
+        cov.loc[floored, :] = 0.0
+        cov.loc[:, floored] = 0.0
+        for n in floored:
+            cov.loc[n, n] = lsq[n] ** 2
+    return cov, floored
 
 
 def bootstrap_samples(groups: dict, fit_once, n_bootstrap: int, seed, names) -> pd.DataFrame:
@@ -119,9 +140,9 @@ class SVM(Identifier):
                 return sequence.final_values(refit.known)
 
             samples = bootstrap_samples(groups, once, int(self.n_bootstrap), self.seed, names)
-            cov = samples.cov()
+            cov, floored = _without_collapse(samples.cov(), groups, regs, sequence, prior, self.absent_tests)
         else:
-            samples = None
+            samples, floored = None, []
             cov = pd.DataFrame(np.nan, index=names, columns=names)
         dof = pd.Series(np.inf, index=names, name="dof")
         unconverged = solver["*"].unconverged
@@ -130,5 +151,7 @@ class SVM(Identifier):
         notes = [f"SVR (linear kernel, C={self.C:g}, epsilon={self.epsilon:g}) on {on}",
                  *([f"libsvm stopped at max_iter={self.max_iter} in {unconverged} SVR solves (fit and bootstrap): "
                     "raise tol or lower C"] if unconverged else []),
-                 f"uncertainty: stratified pairs bootstrap, {self.n_bootstrap} refits, seed {self.seed}"]
+                 f"uncertainty: stratified pairs bootstrap, {self.n_bootstrap} refits, seed {self.seed}",
+                 *([f"{', '.join(floored)}: the bootstrap gave no spread (too few distinct conditions in the "
+                    "group); std from the least-squares residuals instead"] if floored else [])]
         return {"fit": fit, "covariance": cov, "dof": dof, "samples": samples, "notes": notes}
