@@ -501,20 +501,24 @@ def _write_csv(frame: pd.DataFrame, path: Path) -> None:
 def _read_csv(path: Path, source: str) -> pd.DataFrame:
     attrs: dict = {}
     header_lines = 0
-    with open(path, encoding="utf-8") as fh:
-        for line in fh:
-            if not line.startswith("#"):
-                break
-            header_lines += 1
-            text = line[1:].strip()
-            if text == _CSV_MAGIC[1:].strip() or ":" not in text:
-                continue
-            key, _, value = text.partition(":")
-            value = value.strip()
-            try:
-                attrs[key.strip()] = json.loads(value)
-            except json.JSONDecodeError:
-                attrs[key.strip()] = value
+    try:
+        lines = path.read_text(encoding="utf-8").splitlines(keepends=True)
+    except UnicodeDecodeError as exc:
+        raise CaptiveDataError(f"{source}: not a text (CSV) file (byte 0x{exc.object[exc.start]:02x} at position "
+                               f"{exc.start}); expected a captive CSV table (mmg.captive)") from None
+    for line in lines:
+        if not line.startswith("#"):
+            break
+        header_lines += 1
+        text = line[1:].strip()
+        if text == _CSV_MAGIC[1:].strip() or ":" not in text:
+            continue
+        key, _, value = text.partition(":")
+        value = value.strip()
+        try:
+            attrs[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            attrs[key.strip()] = value
     text_columns = {"test": str, "origin": str}
     try:
         frame = pd.read_csv(path, skiprows=header_lines, dtype=text_columns)

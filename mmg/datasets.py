@@ -47,6 +47,10 @@ def _read_toml(path: Path) -> dict:
             return tomllib.load(fh)
     except tomllib.TOMLDecodeError as exc:
         raise ValueError(f"{path}: not valid TOML ({exc})") from None
+    except UnicodeDecodeError:
+        raise ValueError(f"{path}: not a text (TOML) file") from None
+    except IsADirectoryError:
+        raise ValueError(f"{path} is a folder; expected a .toml file") from None
 
 
 def _values(table: dict, path: Path, section: str) -> tuple[dict[str, float], dict[str, str]]:

@@ -76,7 +76,7 @@ import xarray as xr
 from mmg.fileio import atomic_write
 from mmg.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir, hsva_run_path, marin_run_path
 from mmg.indices import approach_speed, execute_time
-from mmg.plausibility import PlausibilityWarning, headings_look_like_radians
+from mmg.plausibility import PlausibilityWarning, headings_look_like_radians, integrated_heading_deg
 from mmg.trajectory import make_trajectory
 
 MARIN_SCALE = 45.714
@@ -361,11 +361,13 @@ def read_csv_run(path, **attrs) -> xr.Dataset:
     table = _parse_rows(path, lines[number + 1:], number + 2, ",", names)
     column = {name: table[:, names.index(name)] for name in CSV_COLUMNS}
     _check_time(path, column["time_s"], number + 2, "time_s")
-    if headings_look_like_radians(column["psi_deg"], column["delta_deg"]):
+    if headings_look_like_radians(column["psi_deg"], column["delta_deg"], column["time_s"], column["r_deg_s"]):
+        turned = integrated_heading_deg(column["time_s"], column["r_deg_s"])
         warnings.warn(
-            f"{path}: column psi_deg spans only {np.ptp(column['psi_deg']):.3g} over the run while the rudder "
-            f"moves {np.ptp(column['delta_deg']):.3g}: the headings look like radians (expected degrees; "
-            "multiply by 180/pi), and the indices will be NaN", PlausibilityWarning, stacklevel=2)
+            f"{path}: column psi_deg changes by {np.ptp(column['psi_deg']):.3g} over the run, while the rudder "
+            f"moves {np.ptp(column['delta_deg']):.3g} deg and r_deg_s turns the ship through {turned:.3g} deg: "
+            "the headings look like radians (expected degrees; multiply by 180/pi), and the indices will be NaN",
+            PlausibilityWarning, stacklevel=2)
 
     header.update(attrs)
     if "Lpp" not in header:

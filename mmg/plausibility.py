@@ -126,23 +126,36 @@ def check_identified(values: dict[str, float], where: str = "identified") -> Non
 
 def check_positive(name: str, value, unit: str) -> float:
     """``value`` as a float; ``ValueError`` unless it is a finite number > 0."""
+    expected = f"{name} must be a positive number" + (f" of {unit}" if unit else "")
     try:
         number = float(value)
     except (TypeError, ValueError):
-        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}") from None
+        raise ValueError(f"{expected}, got {value!r}") from None
     if not (math.isfinite(number) and number > 0):
-        raise ValueError(f"{name} must be a positive number of {unit}, got {value!r}")
+        raise ValueError(f"{expected}, got {value!r}")
     return number
 
 
-def headings_look_like_radians(psi_deg: np.ndarray, delta_deg: np.ndarray) -> bool:
-    """True when a run's heading column (meant in degrees) spans less than 2 pi + 0.5 while the rudder
-    moves (more than 5 deg, or between 0.05 and 1.6: itself in radians): a manoeuvre in degrees turns
-    the ship through far more than 6.8 deg."""
+def integrated_heading_deg(time_s, r_deg_s) -> float:
+    """Heading change [deg] the yaw rate column gives over the run (trapezoidal rule)."""
+    r, t = np.asarray(r_deg_s, dtype=float), np.asarray(time_s, dtype=float)
+    return float(np.sum(0.5 * (r[1:] + r[:-1]) * np.diff(t)))
+
+
+def headings_look_like_radians(psi_deg, delta_deg, time_s=None, r_deg_s=None) -> bool:
+    """True when a run's heading column, meant in degrees, holds radians: its change is 180/pi times smaller
+    than the yaw rate column's integral (given ``time_s`` and ``r_deg_s``), or it spans less than 2 pi + 0.5
+    while the rudder moves (more than 5 deg, or between 0.05 and 1.6: itself in radians). A manoeuvre in
+    degrees turns the ship through far more than 6.8 deg."""
     psi = np.asarray(psi_deg, dtype=float)
     delta = np.asarray(delta_deg, dtype=float)
-    if psi.size < 2 or not np.isfinite(psi).any():
+    if psi.size < 2 or not np.isfinite(psi).all():
         return False
-    span = float(np.nanmax(psi) - np.nanmin(psi))
+    if time_s is not None and r_deg_s is not None:
+        turned = integrated_heading_deg(time_s, r_deg_s)
+        change = float(psi[-1] - psi[0])
+        if abs(turned) > 5.0 and change != 0 and 30.0 < turned / change < 100.0:
+            return True
+    span = float(psi.max() - psi.min())
     rudder = float(np.nanmax(delta) - np.nanmin(delta)) if np.isfinite(delta).any() else 0.0
     return 0.0 < span < 2 * math.pi + 0.5 and (rudder > 5.0 or 0.05 < rudder < 1.6)

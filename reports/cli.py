@@ -76,7 +76,7 @@ def _check_arguments(args) -> None:
     positive("--rps", "1/s (propeller revolutions)")
     positive("--rudder-rate", "deg/s")
     positive("--hold-lengths", "ship lengths")
-    positive("--prior-std", "(relative standard deviation)")
+    positive("--prior-std", "")
     positive("--until-heading", "deg")
     for option in ("--rudder", "--angle", "--heading", "--max-rudder", "--discrepancy"):
         finite(option)
