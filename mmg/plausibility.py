@@ -1,8 +1,8 @@
 """What input is impossible (an error) and what is only implausible (a warning that says why).
 
-Impossible: an unknown coefficient name (the nearest known names are suggested), a propeller that
-does not turn forwards (n_P <= 0), a ship that does not move ahead (U0 <= 0), a rudder that cannot
-move (rate 0). These raise ``ValueError`` where they are read.
+Impossible: an unknown coefficient name (:func:`mmg.coeffile.check_names` suggests the nearest known
+names), a propeller that does not turn forwards (n_P <= 0), a ship that does not move ahead (U0 <= 0),
+a rudder that cannot move (rate 0). These raise ``ValueError`` where they are read.
 
 Implausible, warned as :class:`PlausibilityWarning`:
 
@@ -17,15 +17,12 @@ Implausible, warned as :class:`PlausibilityWarning`:
 
 from __future__ import annotations
 
-import difflib
 import math
 import tomllib
 import warnings
 from functools import lru_cache
 
 import numpy as np
-
-from mmg.coefficients import PARAMETERS
 
 GRAVITY = 9.80665
 FROUDE_LIMIT = 0.5
@@ -39,27 +36,6 @@ class PlausibilityWarning(UserWarning):
 
 def _warn(message: str) -> None:
     warnings.warn(message, PlausibilityWarning, stacklevel=3)
-
-
-# --- names -------------------------------------------------------------------------------------
-
-
-def known_coefficient_names() -> tuple[str, ...]:
-    """Every coefficient name a coefficient file may hold: the MMG set and the Abkowitz terms."""
-    from mmg.abkowitz import ABKOWITZ_TERMS, ASYMMETRY_TERMS
-
-    return tuple(dict.fromkeys(PARAMETERS + ABKOWITZ_TERMS + ASYMMETRY_TERMS))
-
-
-def check_coefficient_names(names, where: str = "coefficients") -> None:
-    """``ValueError`` naming the first unknown name and the nearest known ones (a typo is never ignored)."""
-    known = known_coefficient_names()
-    for name in names:
-        if name not in known:
-            close = difflib.get_close_matches(name, known, n=3, cutoff=0.5)
-            hint = f"did you mean {' or '.join(map(repr, close))}?" if close else \
-                f"expected MMG names ({', '.join(PARAMETERS[:6])}, ... see mmg.coefficients.PARAMETERS) or Abkowitz terms"
-            raise ValueError(f"{where}: unknown coefficient {name!r} ({hint})")
 
 
 # --- ranges ------------------------------------------------------------------------------------
@@ -112,7 +88,7 @@ def check_noise(relative: float, what: str = "noise") -> None:
     """Warn for a relative measurement noise above 50 %."""
     if relative > NOISE_LIMIT:
         _warn(f"{what} = {100 * relative:.0f} % of the signal is above {100 * NOISE_LIMIT:.0f} %: the forces are "
-              "mostly noise and nothing can be identified from them (2 %% is typical of a towing tank)".replace("%%", "%"))
+              "mostly noise and nothing can be identified from them (2 % is typical of a towing tank)")
 
 
 def check_identified(values: dict[str, float], where: str = "identified") -> None:

@@ -93,8 +93,9 @@ def simulate(
         n_P = np.where(no_point, 1.0, n_P)  # a placeholder: those samples are never stepped
     else:
         n_P = np.broadcast_to(np.asarray(n_P, dtype=float), (n,)).copy()
-        if not (np.isfinite(n_P).all() and (n_P > 0).all()):
-            raise ValueError(f"n_P (propeller revolutions) must be a positive number of 1/s, got {n_P[~(n_P > 0)][0]!r}")
+        bad = ~(np.isfinite(n_P) & (n_P > 0))
+        if bad.any():
+            raise ValueError(f"n_P (propeller revolutions) must be a positive number of 1/s, got {n_P[bad][0]!r}")
         no_point = np.zeros(n, dtype=bool)
     rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
     if not (rate > 0 and math.isfinite(rate)):

@@ -50,7 +50,8 @@ def _check_outputs(args) -> None:
             continue
         path, allowed = Path(path), _SUFFIXES.get((args.command, attr))
         if allowed and path.suffix.lower() not in allowed and not path.is_dir():
-            raise UsageError(f"--{attr} {path}: expected a {' or '.join(allowed)} file, got {path.suffix or 'no suffix'!r}")
+            got = path.suffix or "no suffix"
+            raise UsageError(f"--{attr} {path}: expected a {' or '.join(allowed)} file, got {got!r}")
         check_writable(path, f"--{attr}")
 
 
@@ -110,10 +111,49 @@ def _looks_like_address(text: str) -> bool:
     return bool(re.fullmatch(r"(tcp|tls|ws|wss|ucx|inproc)://[^\s/]+(:\d+)?/?|[\w.\-\[\]:]+:\d+", text))
 
 
-def _ship(args):
+DEFAULT_SHIP = "kvlcc2-l7"
+
+
+def ship_name(args) -> str:
+    """The ship a command runs: the one the coefficient files given (``--coefficients``, ``--from``) record,
+    unless ``--ship`` says otherwise (a warning when the two differ); else the default ship."""
+    import warnings
+
+    from mmg import coeffile
+
+    recorded = []
+    for option in ("coefficients", "from_file"):
+        path = getattr(args, option, None)
+        if path is not None and Path(path).suffix == ".toml" and Path(path).is_file():
+            ship = coeffile.read(path).ship
+            if ship:
+                recorded.append((ship, path))
+    given = getattr(args, "ship", None)
+    if given is None:
+        if len({ship for ship, _ in recorded}) > 1:
+            raise UsageError("the coefficient files record different ships: "
+                             + ", ".join(f"{p} ({s})" for s, p in recorded) + "; give --ship")
+        return recorded[0][0] if recorded else DEFAULT_SHIP
+    for ship, path in recorded:
+        if ship != given:
+            warnings.warn(f"--ship {given} overrides the ship {ship} recorded in {path}")
+    return given
+
+
+def _load_ship(args):
     import mmg
 
-    return mmg.load_ship(args.ship, args.coefficients)
+    name = ship_name(args)
+    try:
+        return mmg.load_ship(name, args.coefficients)
+    except ValueError as exc:
+        if getattr(args, "ship", None) is None and name != DEFAULT_SHIP:
+            raise UsageError(f"{exc} (the ship {name!r} is recorded in the coefficient file; give --ship)") from None
+        raise
+
+
+def _ship(args):
+    return _load_ship(args)
 
 
 def _manoeuvre(args):
@@ -243,9 +283,7 @@ def cmd_captive_virtual(args) -> int:
     from mmg.captive import write_captive
     from mmg.virtual_tank import MeasurementModel, virtual_captive_test
 
-    import mmg
-
-    ship = mmg.load_ship(args.ship, args.coefficients)
+    ship = _load_ship(args)
     model = MeasurementModel(relative=_percent(args.noise), absolute=_percent(args.noise_abs),
                              discrepancy=float(args.discrepancy))
     plan = None
@@ -338,10 +376,9 @@ def _uq_manoeuvre(args):
 
 
 def _uq_inputs(args):
-    import mmg
     from uq import space_from_options
 
-    ship = mmg.load_ship(args.ship, args.coefficients)
+    ship = _load_ship(args)
     space = space_from_options(ship.coefficients, spread=args.spread, path=args.from_file,
                                kind=args.distribution, parameters=args.parameters.split(",") if args.parameters else None)
     workdir = args.workdir if args.workdir else Path(str(args.out) + ".parts")
@@ -460,7 +497,8 @@ def cmd_calibrate(args) -> int:
 
 
 def _add_uq_options(p, default_n: int):
-    p.add_argument("--ship", default="kvlcc2-l7")
+    p.add_argument("--ship", default=None,
+                   help="ship (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
     p.add_argument("--coefficients", default=None, help="nominal coefficient set (default: the ship's)")
     p.add_argument("--manoeuvre", choices=("turning", "zigzag"), default="turning")
     p.add_argument("--rudder", type=float, default=35.0, help="turning: rudder angle [deg]")
@@ -485,7 +523,8 @@ def _add_uq_options(p, default_n: int):
 
 
 def _add_ship_options(p):
-    p.add_argument("--ship", default="kvlcc2-l7", help="ship name (kvlcc2-l3, kvlcc2-l7, kvlcc2-full) or a ship .toml")
+    p.add_argument("--ship", default=None, help="ship name (kvlcc2-l3, kvlcc2-l7, kvlcc2-full) or a ship .toml "
+                   "(default: the one the --coefficients file records, else kvlcc2-l7)")
     p.add_argument("--coefficients", default=None, help="coefficient set (yasukawa2015, paper-cfd) or a .toml file")
     p.add_argument("--rps", type=float, default=None, help="propeller revolutions [1/s] (default: self-propulsion at U0)")
     p.add_argument("--rudder-rate", type=float, default=None, help="rudder rate [deg/s] at this scale (default: 2.34 deg/s full scale, Froude-scaled)")
@@ -522,7 +561,8 @@ def build_parser() -> argparse.ArgumentParser:
     cap = sub.add_parser("captive", help="captive-test data: the virtual towing tank or the HMRI KVLCC2 tests")
     csub = cap.add_subparsers(dest="source", required=True)
     v = csub.add_parser("virtual", help="virtual towing tank with the paper's test plan")
-    v.add_argument("--ship", default="kvlcc2-l7")
+    v.add_argument("--ship", default=None,
+                   help="ship (default: the one the --coefficients file records, else kvlcc2-l7)")
     v.add_argument("--coefficients", default=None, help="truth coefficient set (default: the ship's)")
     v.add_argument("--noise", default="0", help="relative noise per channel, e.g. 0.02 or 2%%")
     v.add_argument("--noise-abs", default="0", help="absolute noise per channel (Prime II units)")

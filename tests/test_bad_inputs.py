@@ -78,7 +78,8 @@ def files(tmp_path_factory):
     put("notes.txt", "not a coefficient file\n")
 
     # a measured-run CSV from a coarse simulated turn, and its bad variants
-    traj = simulate(mmg.load_ship("kvlcc2-l7"), manoeuvre=Turning(35.0, until_heading_deg=400.0), dt=1.0, save_interval=2.0)
+    traj = simulate(mmg.load_ship("kvlcc2-l7"), manoeuvre=Turning(35.0, until_heading_deg=400.0), dt=1.0,
+                    save_interval=2.0)
     good = d / "run.csv"
     write_csv_run(traj, good)
     f["run"] = good

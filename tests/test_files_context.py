@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -71,3 +72,34 @@ def test_svm_uncertainty_of_r0_follows_the_scatter_of_its_estimates_over_noise_s
     # within a factor 3 either way: the sample std of 8 draws is itself uncertain by ~25 %
     assert scatter / 3 < np.median(stds) < 3 * scatter
     assert any("bootstrap gave no spread" in note for note in est.notes_)
+
+
+def _set_for(ship: str, tmp_path):
+    """The Y&Y set, written as a file that records ``ship``."""
+    from mmg import coeffile
+
+    yy = Path(mmg.datasets.data_root()) / "kvlcc2" / "coefficients" / "yasukawa2015.toml"
+    return coeffile.write(tmp_path / f"for-{ship}.toml", coeffile.read(yy).with_(ship=ship, name=f"for-{ship}"))
+
+
+def test_commands_use_the_ship_a_coefficient_file_records(tmp_path, capsys):
+    path = _set_for("kvlcc2-l3", tmp_path)
+    assert main(["simulate", "turning", "--coefficients", str(path), "--until-heading", "100", "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["ship"] == "kvlcc2-l3" and "warning" not in err
+    # --ship that agrees: silent; that differs: it wins, with a warning naming both
+    assert main(["simulate", "turning", "--coefficients", str(path), "--until-heading", "100", "--json",
+                 "--ship", "kvlcc2-l3"]) == 0
+    assert "warning" not in capsys.readouterr().err
+    assert main(["simulate", "turning", "--coefficients", str(path), "--until-heading", "100", "--json",
+                 "--ship", "kvlcc2-l7"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["ship"] == "kvlcc2-l7"
+    assert "--ship kvlcc2-l7 overrides the ship kvlcc2-l3 recorded in" in err and str(path) in err
+
+
+def test_a_recorded_ship_that_is_not_known_is_one_clear_line(tmp_path, capsys):
+    path = _set_for("hmri-somewhere", tmp_path)
+    assert main(["simulate", "turning", "--coefficients", str(path)]) == 2
+    err = capsys.readouterr().err
+    assert err.count("\n") == 1 and "'hmri-somewhere' is recorded in the coefficient file; give --ship" in err

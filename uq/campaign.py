@@ -493,7 +493,8 @@ class Campaign:
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
-            raise CampaignError(f"{self.name}: cannot create the campaign folder {self.folder} ({exc.strerror})") from None
+            raise CampaignError(f"{self.name}: cannot create the campaign folder {self.folder} "
+                                f"({exc.strerror})") from None
         with folder_lock(self.folder, self.name, self.lock_timeout):
             return self._run(executor, scheduler, workers, progress, manifest)
 
