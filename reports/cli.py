@@ -235,12 +235,18 @@ def cmd_simulate(args) -> int:
         from mmg.indices import pullout_indices
 
         report["indices"] = {k: _finite(float(v)) for k, v in pullout_indices(traj).isel(sample=0).data_vars.items()}
-    if args.out:
-        save_netcdf(traj, args.out)
-    if args.plot:
-        from reports.figures import plot_trajectory
+    new = args.out is not None and not Path(args.out).exists()
+    try:
+        if args.out:
+            save_netcdf(traj, args.out)
+        if args.plot:
+            from reports.figures import plot_trajectory
 
-        plot_trajectory(traj, args.plot)
+            plot_trajectory(traj, args.plot)
+    except Exception:
+        if new:  # the command failed: leave no output of it
+            Path(args.out).unlink(missing_ok=True)
+        raise
     _emit(report, args.json)
     return 0
 

@@ -119,7 +119,9 @@ def files(tmp_path_factory):
         return out
 
     variant("run-radians.csv", body=radians)
-    put("MARIN_FREE_KVLCC2_xx_35_m.dat", "t\tx0\n1\t2\n")
+    put("garbage.dat", "t\tx0\n1\t2\n")
+    marin_row = "\t".join(["0.5"] * 11)
+    put("MARIN_FREE_KVLCC2_xx_35_m.dat", "title\ncolumns\n\n" + "\n".join([marin_row] * 4) + "\n")
 
     # captive frames
     frame = virtual_captive_test(mmg.load_ship("kvlcc2-l7"), measurement=MeasurementModel(relative=0.02), seed=1)
@@ -189,7 +191,7 @@ CLI_CASES = [
     (SIM + ("--coefficients", "{missing}"), "N_r"),
     (SIM + ("--coefficients", "{no_table}"), "[coefficients]"),
     (SIM + ("--coefficients", "{invalid}"), "not valid TOML"),
-    (SIM + ("--coefficients", "{binary_toml}"), "not a text (TOML) file"),
+    (SIM + ("--coefficients", "{binary_toml}"), "not a text file"),
     (SIM + ("--coefficients", "{notes}"), "notes.txt"),
     (SIM + ("--coefficients", "{no_point}"), "no-self-propulsion"),
     # --- simulate: outputs, checked before any work
@@ -214,6 +216,7 @@ CLI_CASES = [
     (("indices", "{run_blank}"), "blank line"),
     (("indices", "{run_short_row}"), "expected 9"),
     (("indices", "{MARIN_FREE_KVLCC2_xx_35_m}"), "cannot tell the manoeuvre"),
+    (("indices", "{garbage}"), "unknown measured-run format"),
     (("indices", "tc_99"), "tc_99"),
     (("indices",), "file"),
     # --- captive
@@ -388,3 +391,16 @@ def test_api_implausible_input_warns():
 def test_the_table_is_big_enough():
     assert len(CLI_CASES) + len(API_CASES) >= 80
     assert len(CLI_CASES) >= 60 and len(API_CASES) >= 20
+
+
+def test_a_failing_plot_takes_the_trajectory_file_with_it(tmp_path, capsys, monkeypatch):
+    import reports.figures
+
+    def broken(traj, path):
+        raise RuntimeError("the figure could not be drawn")
+
+    monkeypatch.setattr(reports.figures, "plot_trajectory", broken)
+    out = tmp_path / "run.nc"
+    assert main(["simulate", "turning", "--until-heading", "90", "--out", str(out), "--plot", str(tmp_path / "t.png")]) == 2
+    assert "the figure could not be drawn" in capsys.readouterr().err
+    assert sorted(p.name for p in tmp_path.iterdir()) == []
