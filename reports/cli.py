@@ -33,15 +33,25 @@ _SUFFIXES = {
 }
 
 
-def _check_outputs(args) -> None:
+def _missing_folders(path: Path) -> list[Path]:
+    """The folders above ``path`` that do not exist yet, deepest first."""
+    missing, folder = [], path.parent
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
+
+
+def _check_outputs(args, made: list) -> None:
     """Every output can be written, checked before any work: the folder exists (or is made) and is writable,
-    the path is not a folder, and its suffix is one the writer takes."""
+    the path is not a folder, and its suffix is one the writer takes. ``made`` gets the folders made."""
     from mmg.fileio import check_writable
 
     if args.command == "report":
         out = Path(args.out)
         if out.exists() and not out.is_dir():
             raise UsageError(f"--out {out} is a file; expected a folder for the report")
+        made += _missing_folders(out / "index.md")
         check_writable(out / "index.md", "--out")
         return
     for attr in ("out", "plot"):
@@ -52,6 +62,7 @@ def _check_outputs(args) -> None:
         if allowed and path.suffix.lower() not in allowed and not path.is_dir():
             got = path.suffix or "no suffix"
             raise UsageError(f"--{attr} {path}: expected a {' or '.join(allowed)} file, got {got!r}")
+        made += _missing_folders(path)
         check_writable(path, f"--{attr}")
 
 
@@ -693,13 +704,13 @@ def main(argv=None) -> int:
     except SystemExit as exc:  # --help (0) or a usage error, already printed on one line (2)
         return int(exc.code or 0)
     shown = warnings.showwarning
-    warnings.showwarning = _show_warning
+    made: list[Path] = []  # output folders this run made: removed again, when empty, if it fails
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("default")
             warnings.showwarning = _show_warning
             _check_arguments(args)
-            _check_outputs(args)
+            _check_outputs(args, made)
             return args.func(args)
     except KeyboardInterrupt:
         print("mmguq: interrupted", file=sys.stderr)
@@ -710,6 +721,11 @@ def main(argv=None) -> int:
 
             traceback.print_exc()
         print(f"mmguq: error: {_message(exc)}", file=sys.stderr)
+        for folder in made:
+            try:
+                folder.rmdir()  # only if empty: never a file of anyone's
+            except OSError:
+                pass
         return 2
     finally:
         warnings.showwarning = shown

@@ -104,16 +104,8 @@ class Identifier(BaseEstimator):
             return abkowitz_row_groups(frame, reference_speed, origins=self.origins, source=source, strict=strict)
         return row_groups(
             frame, hull_tests=self.hull_tests, rudder_tests=self.rudder_tests, speed=self.speed,
-            speed_tolerance=self.speed_tolerance, origins=self.origins, rudder_force=self._rudder_force(frame),
+            speed_tolerance=self.speed_tolerance, origins=self.origins, rudder_force=self.rudder_force,
             source=source, strict=strict)
-
-    def _rudder_force(self, frame) -> str:
-        """``rudder_force``; where that is "measured" and the frame has no F_N_prime column, the frame's own
-        convention (``attrs['rudder_force']``, e.g. "rudder_axes" in a file written from the HMRI tests)."""
-        recorded = frame.attrs.get("rudder_force") if isinstance(frame, pd.DataFrame) else None
-        if self.rudder_force == "measured" and recorded and "F_N_prime" not in frame.columns:
-            return str(recorded)
-        return self.rudder_force
 
     def fit(self, X, y=None):
         """Identify the coefficients from the captive frame ``X`` (``y`` is ignored)."""

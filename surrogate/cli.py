@@ -36,7 +36,8 @@ def add_identify_parser(subparsers) -> argparse.ArgumentParser:
                    help="inertial reaction in the measured forces: u' = cos(beta), the paper's u' = 1, or none")
     p.add_argument("--rudder-force", choices=("measured", "rudder_axes", "ship_axes"), default=None,
                    help="F'_N from the F_N_prime column, or from Y_R_prime (rudder axes) / X_R_prime, Y_R_prime "
-                        "(ship axes); default: measured, or rudder_axes for 'hmri'")
+                        "(ship axes); default: the convention the captive file records (rudder_axes for the HMRI "
+                        "tests), else measured")
     p.add_argument("--speed", default="design", help="'design' (rows near the hull tests' speed), 'all', or a speed in m/s")
     p.add_argument("--static-only", action="store_true", help="leave out quasi-steady PMM rows (origin != 'static')")
     p.add_argument("--noise", type=float, default=None,
@@ -61,8 +62,8 @@ def _options(args) -> dict:
         options["terms"] = ABKOWITZ_TERMS + ASYMMETRY_TERMS
     if args.ship:
         options["ship"] = args.ship
-    rudder_force = args.rudder_force or ("rudder_axes" if str(args.data).lower() == "hmri" else "measured")
-    options["rudder_force"] = rudder_force
+    if args.rudder_force:  # else the frame's own convention (identify(): attrs['rudder_force'])
+        options["rudder_force"] = args.rudder_force
     if args.speed == "all":
         options["speed"] = None
     elif args.speed != "design":

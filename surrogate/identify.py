@@ -91,7 +91,9 @@ def identify(frame_or_path, method: str = "lsq", seed: int = 1, **options):
     they are chosen by :func:`tune_svm` (3-fold :class:`CaptiveKFold`, seeded); the chosen values
     and the search table are kept as ``cv_best_params_`` and ``cv_results_``. ``model="abkowitz"``
     (with ``terms``, ``reference_speed``) identifies the Abkowitz terms instead of the MMG
-    coefficients, by the same method.
+    coefficients, by the same method. ``rudder_force`` defaults to the convention the frame records
+    (``attrs['rudder_force']``, e.g. "rudder_axes" in a file written from the HMRI tests), else the
+    estimator's ("measured").
     """
     if method not in METHODS:
         raise ValueError(f"unknown identification method {method!r} (expected one of: {', '.join(METHODS)})")
@@ -100,6 +102,9 @@ def identify(frame_or_path, method: str = "lsq", seed: int = 1, **options):
         raise CaptiveDataError(f"captive data must be a DataFrame or a file path, got {type(frame).__name__}")
     cls = METHODS[method]
     params = dict(options)
+    if "rudder_force" not in params and frame.attrs.get("rudder_force"):
+        # the frame's own convention (a file written from the HMRI tests records "rudder_axes")
+        params["rudder_force"] = str(frame.attrs["rudder_force"])
     if "seed" in cls().get_params():
         params["seed"] = seed
     if method == "svm" and not ("C" in params and "epsilon" in params):

@@ -34,24 +34,40 @@ from surrogate.solvers import LeastSquaresSolver, SupportVectorSolver
 LEAST_SQUARES_REGRESSIONS = ("propeller", "resistance")
 
 
-def _without_collapse(cov: pd.DataFrame, groups, regs, sequence, prior, absent_tests) -> tuple[pd.DataFrame, list]:
-    """A bootstrap covariance whose variances did not collapse: a coefficient the bootstrap cannot spread (its
-    group has one distinct condition, e.g. a single resistance test) gets the least-squares variance linearised
-    from the residuals (:func:`surrogate.propagation.propagate`) and no covariance with the others, instead of a
-    variance of rounding size that claims certainty the data do not give."""
+# A bootstrap spread that collapsed is replaced once the residuals put the coefficient's std above this
+# share of its value: the data cannot pin it, and a std of rounding size would claim they do.
+COLLAPSE_RELATIVE_STD = 0.1
+
+
+def _without_collapse(cov: pd.DataFrame, groups, regs, sequence, prior, absent_tests,
+                      values=None) -> tuple[pd.DataFrame, list]:
+    """A bootstrap covariance whose variances did not collapse on data the fit cannot pin down: a coefficient
+    the bootstrap cannot spread (its group has one distinct condition, e.g. a single resistance test) and whose
+    least-squares std from the residuals (:func:`surrogate.propagation.propagate`) exceeds
+    :data:`COLLAPSE_RELATIVE_STD` of its value gets that variance and no covariance with the others. Returns
+    the covariance and notes on the coefficients whose spread collapsed."""
     solver = LeastSquaresSolver()
-    fit = run_regressions(groups, regs, solver, prior.constants, prior.values, absent_tests)
-    prop = propagate(fit, solver, None, sequence)
+    try:
+        fit = run_regressions(groups, regs, solver, prior.constants, prior.values, absent_tests)
+        prop = propagate(fit, solver, None, sequence)
+    except (ValueError, np.linalg.LinAlgError) as exc:  # no least-squares reference: the bootstrap's, as it is
+        return cov, [f"no least-squares check of the bootstrap spread ({exc})"]
     lsq = pd.Series(np.sqrt(np.clip(np.diag(prop.covariance), 0, None)), index=prop.names)
     std = np.sqrt(np.clip(np.diag(cov.to_numpy()), 0, None))
-    floored = [n for n, sd in zip(cov.index, std) if n in lsq and np.isfinite(lsq[n]) and sd <= 1e-6 * lsq[n]]
+    value = {} if values is None else values
+    collapsed = [n for n, sd in zip(cov.index, std) if n in lsq and np.isfinite(lsq[n]) and sd <= 1e-6 * lsq[n]]
+    floored = [n for n in collapsed if lsq[n] > COLLAPSE_RELATIVE_STD * abs(value.get(n, 0.0))]
+    notes = [f"{n}: the bootstrap gives no spread (too few distinct conditions in its group); the least-squares "
+             f"residuals put its std at {lsq[n]:.2g}" for n in collapsed if n not in floored]
     if floored:
+        notes.append(f"{', '.join(floored)}: the bootstrap gave no spread (too few distinct conditions in the "
+                     "group); std from the least-squares residuals instead")
         cov = cov.copy()
         cov.loc[floored, :] = 0.0
         cov.loc[:, floored] = 0.0
         for n in floored:
             cov.loc[n, n] = lsq[n] ** 2
-    return cov, floored
+    return cov, notes
 
 
 def bootstrap_samples(groups: dict, fit_once, n_bootstrap: int, seed, names) -> pd.DataFrame:
@@ -140,9 +156,10 @@ class SVM(Identifier):
                 return sequence.final_values(refit.known)
 
             samples = bootstrap_samples(groups, once, int(self.n_bootstrap), self.seed, names)
-            cov, floored = _without_collapse(samples.cov(), groups, regs, sequence, prior, self.absent_tests)
+            cov, collapse_notes = _without_collapse(samples.cov(), groups, regs, sequence, prior, self.absent_tests,
+                                             sequence.final_values(fit.known))
         else:
-            samples, floored = None, []
+            samples, collapse_notes = None, []
             cov = pd.DataFrame(np.nan, index=names, columns=names)
         dof = pd.Series(np.inf, index=names, name="dof")
         unconverged = solver["*"].unconverged
@@ -152,6 +169,5 @@ class SVM(Identifier):
                  *([f"libsvm stopped at max_iter={self.max_iter} in {unconverged} SVR solves (fit and bootstrap): "
                     "raise tol or lower C"] if unconverged else []),
                  f"uncertainty: stratified pairs bootstrap, {self.n_bootstrap} refits, seed {self.seed}",
-                 *([f"{', '.join(floored)}: the bootstrap gave no spread (too few distinct conditions in the "
-                    "group); std from the least-squares residuals instead"] if floored else [])]
+                 *collapse_notes]
         return {"fit": fit, "covariance": cov, "dof": dof, "samples": samples, "notes": notes}

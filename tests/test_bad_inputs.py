@@ -199,6 +199,7 @@ CLI_CASES = [
     (SIM + ("--out", "{file}/run.nc"), "is not a folder"),
     (SIM + ("--out", "/proc/run.nc"), "/proc"),
     (SIM + ("--out", "{tmp}/run.txt"), "--out"),
+    (SIM + ("--coefficients", "{typo}", "--out", "{tmp}/made/deeper/run.nc"), "N_rx"),
     (SIM + ("--plot", "{tmp}/track.txt"), "--plot"),
     (SIM + ("--plot", "{dir}"), "is a folder"),
     (SIM + ("--plot", "{file}/track.png"), "is not a folder"),
@@ -296,7 +297,7 @@ def test_no_half_written_files_are_left(files, capsys):
     left = sorted(str(p.relative_to(files["tmp"])) for p in files["tmp"].rglob("*")
                   if ".tmp-" in p.name or p.name.endswith(".parts") or p.name in outputs)
     assert left == []
-    assert not (files["tmp"] / "rep").exists() or not any((files["tmp"] / "rep").iterdir())
+    assert not (files["tmp"] / "rep").exists() and not (files["tmp"] / "made").exists()
 
 
 def test_debug_shows_the_traceback(files, capsys):
