@@ -517,21 +517,29 @@ def pullout_indices(traj: xr.Dataset, tail_fraction: float = 0.1) -> xr.Dataset:
     """Pull-out: yaw rate when the rudder returns amidships and the residual yaw rate at the end.
 
     A stable ship's yaw rate decays to zero; an unstable one keeps a residual rate (ITTC).
-    The residual is the mean over the last ``tail_fraction`` of the run.
+    The residual is the mean over the last ``tail_fraction`` of each sample's own run (to its ``end_time``).
     """
     if traj.attrs.get("manoeuvre") != "pullout":
         raise ValueError(f"pullout_indices needs a pull-out run, got manoeuvre {traj.attrs.get('manoeuvre')!r}")
     L = float(traj.attrs["Lpp"])
     time = traj["time"].values
-    delta = traj["delta"].values
-    r_prime = traj["r"].values * L / np.hypot(traj["u"].values, traj["v"].values)
+    own = own_points(traj)
+    delta = _array(traj["delta"], own)
+    r_prime = _array(traj["r"], own) * L / np.hypot(_array(traj["u"], own), _array(traj["v"], own))
     peak = np.nanmax(np.abs(delta), axis=1)
     returned = np.abs(delta) < np.abs(delta[:, :1]).clip(min=0) + 1e-12  # amidships again
     returned &= np.cumsum(np.abs(delta) >= 0.999 * peak[:, None], axis=1) > 0
     k = np.argmax(returned, axis=1)
     rows = np.arange(time.size and r_prime.shape[0])
     at_release = np.where(returned.any(axis=1), r_prime[rows, k], np.nan)
-    residual = _window_mean(traj, r_prime, time[-1] - tail_fraction * (time[-1] - time[0]), time[-1])
+    end = np.full(r_prime.shape[0], time[-1])
+    if own is not None:
+        end = np.where(np.isnan(traj["end_time"].values), time[-1], traj["end_time"].values)
+    start = end - tail_fraction * (end - time[0])
+    tail = (time[None, :] >= start[:, None]) & (time[None, :] <= end[:, None])
+    count = tail.sum(axis=1)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        residual = np.where(count > 0, _row_sum(np.where(tail, r_prime, 0.0)) / count, np.nan)
     return xr.Dataset(
         {
             "r_prime_at_release": ("sample", at_release, {"units": "1", "long_name": "r Lpp/U when the rudder is back amidships"}),

@@ -111,3 +111,24 @@ def test_campaign_outputs_do_not_depend_on_the_chunking(kind):
         for name in whole.data_vars:
             assert np.array_equal(whole[name].values, chunked[name].values,
                                   equal_nan=whole[name].dtype.kind == "f"), (name, chunk_size)
+
+
+def test_pullout_indices_do_not_depend_on_the_batch():
+    """The pull-out's residual yaw rate is averaged over the end of each sample's own run."""
+    from mmg.indices import pullout_indices
+    from mmg.manoeuvres import pull_out
+
+    manoeuvre = pull_out(35.0, steady_heading_deg=90.0)
+    pool = POOL.select(np.array([0, 1, 2, 6, 7]))
+
+    def run(c):
+        return pullout_indices(simulate(SHIP, c, manoeuvre, dt=0.25 * UNIT, save_interval=0.5 * UNIT))
+
+    alone = [run(pool.select(slice(i, i + 1))) for i in range(pool.n_samples)]
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        rows = rng.integers(0, pool.n_samples, size=int(rng.integers(2, 6)))
+        batch = run(pool.select(rows))
+        for j, i in enumerate(rows):
+            for name in ("r_prime_at_release", "residual_r_prime"):
+                assert np.array_equal(alone[i][name].values[:1], batch[name].values[j:j + 1], equal_nan=True), name
