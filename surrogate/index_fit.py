@@ -24,7 +24,8 @@ pseudo-observations at the published experimental uncertainty (REFERENCE §3: +-
 +-0.1 Lpp on advance and tactical diameter). The exact leave-one-out residuals of the linearised
 fit, e_i / (1 - h_ii), are kept as ``loo_residuals``. The residual weights W are 1 / discrepancy^2, re-estimated and the
 fit repeated ``passes`` times. A prediction's band draws coefficient samples from the posterior
-(Laplace, in the fitted directions; the prior elsewhere), simulates them, and adds a Student-t
+in the fitted directions (Laplace; the others held at the prior mean, as in the fit, so that what
+they get wrong is counted once, in the discrepancy), simulates them, and adds a Student-t
 discrepancy draw with the kind's degrees of freedom (NU0 + residuals of that kind): the band holds
 parameter and model-form uncertainty, reported apart (``parameter_halfwidth``, ``discrepancy_std``).
 """
@@ -256,6 +257,8 @@ class IndexFit:
     targets: tuple
     residuals: np.ndarray
     loo_residuals: np.ndarray
+    whitening: np.ndarray | None = None
+    fitted_covariance_z: np.ndarray | None = None
     left_out: list = field(default_factory=list)
     notes: list = field(default_factory=list)
 
@@ -270,11 +273,24 @@ class IndexFit:
     def coefficients(self) -> Coefficients:
         return self.prior.base.replace(**dict(zip(self.names, self.mean)))
 
-    def sample(self, n: int, seed: int) -> Coefficients:
-        """``n`` posterior draws (a full coefficient batch); same seed, same numbers."""
+    def sample(self, n: int, seed: int, fitted_only: bool = False) -> Coefficients:
+        """``n`` posterior draws (a full coefficient batch); same seed, same numbers.
+
+        ``fitted_only``: vary the fitted directions only, the others held at the prior mean as in the
+        fit. That is the parameter part of a prediction band: what the unfitted directions get wrong is
+        in the fit's residuals, hence in the discrepancy, and drawing them too would count it twice.
+        """
         rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
-        chol = np.linalg.cholesky(self.covariance + 1e-18 * np.eye(len(self.names)))
-        draws = self.mean + rng.standard_normal((int(n), len(self.names))) @ chol.T
+        if fitted_only:
+            k = self.directions.shape[1]
+            if k == 0:
+                draws = np.repeat(self.mean[None, :], int(n), axis=0)
+            else:
+                root = self.whitening @ self.directions @ np.linalg.cholesky(self.fitted_covariance_z)
+                draws = self.mean + rng.standard_normal((int(n), k)) @ root.T
+        else:
+            chol = np.linalg.cholesky(self.covariance + 1e-18 * np.eye(len(self.names)))
+            draws = self.mean + rng.standard_normal((int(n), len(self.names))) @ chol.T
         batch = self.coefficients().repeat(int(n))
         return batch.replace(**{name: draws[:, j] for j, name in enumerate(self.names)})
 
@@ -391,15 +407,12 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
             dof[k] = NU0 + n_k
     # posterior in whitened coordinates: fitted directions from the data, the rest at the prior
     w = np.array([1.0 / disc[k] ** 2 for k in kinds])
-    if V.shape[1]:
-        Ck = np.linalg.inv(J.T @ (w[:, None] * J) + np.eye(V.shape[1]))
-        cov_z = V @ Ck @ V.T + (np.eye(p) - V @ V.T)
-    else:
-        cov_z = np.eye(p)
+    Ck = np.linalg.inv(J.T @ (w[:, None] * J) + np.eye(V.shape[1])) if V.shape[1] else np.zeros((0, 0))
+    cov_z = V @ Ck @ V.T + (np.eye(p) - V @ V.T)
     mean = prior.mean + L @ z
     cov = L @ cov_z @ L.T
-    return IndexFit(prior, mean, cov, z, V, lam, disc, dof, procedures or {}, targets, e, loo,
-                    left_out=left_out, notes=notes)
+    return IndexFit(prior, mean, cov, z, V, lam, disc, dof, procedures or {}, targets, e, loo, whitening=L,
+                    fitted_covariance_z=Ck, left_out=left_out, notes=notes)
 
 
 @dataclass
@@ -421,7 +434,7 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
     facilities' procedures, and its discrepancy; bands at ``level`` from ``n_samples`` seeded draws."""
     targets = tuple(targets)
     if fit is not None:
-        point, draws = fit.coefficients(), fit.sample(n_samples, seed)
+        point, draws = fit.coefficients(), fit.sample(n_samples, seed, fitted_only=True)
         procedures = fit.procedures if procedures is None else procedures
         discrepancy, dof = fit.discrepancy if discrepancy is None else discrepancy, fit.dof if dof is None else dof
     else:
@@ -542,7 +555,9 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
     return coeffile.CoefficientFile(
         coefficients=fit.coefficients(), name=f"{ship.name}-calibrated",
         description=(f"{ship.coefficient_set} with {', '.join(fit.names)} fitted to the indices of free-running runs "
-                     f"{', '.join(runs)}; bands need the [discrepancy] as well as the [covariance]"),
+                     f"{', '.join(runs)}. [covariance]: the posterior in the directions the runs determine, the prior "
+                     "in the others (what is known of the coefficients); calibrate's index bands vary the determined "
+                     "directions only and add the model-form [discrepancy], which holds what the others get wrong"),
         ship=ship.name, sources=sources, status={n: "calibrated" if n in fit.names else "prior" for n in sources},
         std={n: float(s) for n, s in zip(fit.names, fit.std)}, covariance=(fit.names, fit.covariance),
         discrepancy={k: float(v) for k, v in fit.discrepancy.items()}, tables={"calibration": calibration})
