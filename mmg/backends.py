@@ -107,7 +107,8 @@ def stepper(backend: str, particulars, coefficients, n_P: np.ndarray, force_mode
             device=None):
     """An object whose ``step(t, state, dt, rudder, split_at=None)`` is one RK4 step of the
     ``(6, sample)`` state, split in two at ``split_at`` where that is finite
-    (:func:`mmg.integrate.rk4_step_split`).
+    (:func:`mmg.integrate.rk4_step_split`); ``t`` and ``dt`` are scalars or per-sample arrays.
+    ``subset(rows)`` is the same stepper for the samples ``rows`` only (an event's partial steps).
 
     ``rudder`` is the manoeuvre's :class:`mmg.manoeuvres.RudderState` (the rudder angle is an exact
     function of time, evaluated at the stage times). ``device`` (torch): a torch device, default
@@ -127,8 +128,13 @@ class NumpyStepper:
     name = "numpy"
 
     def __init__(self, particulars, coefficients, n_P, force_model=forces.mmg_forces):
+        self._args = (particulars, coefficients, force_model)
         self.field = VectorField(particulars, coefficients, force_model)
         self.n_P = n_P
+
+    def subset(self, rows):
+        p, c, model = self._args
+        return NumpyStepper(p, c.select(rows), self.n_P[rows], model)
 
     def step(self, t, state, dt, rudder, split_at=None):
         def f(s, y):
@@ -163,12 +169,18 @@ class NumbaStepper:
         self.n_P = np.ascontiguousarray(n_P, dtype=float)
         self.kernel = kernels.rk4_batch
 
+    def subset(self, rows):
+        part = object.__new__(NumbaStepper)
+        part.records, part.body = self.records[rows], np.ascontiguousarray(self.body[:, rows])
+        part.ship, part.n_P, part.kernel = self.ship, self.n_P[rows], self.kernel
+        return part
+
     def step(self, t, state, dt, rudder, split_at=None):
         n = state.shape[1]
         if split_at is None:
             split = np.zeros(n, dtype=bool)
-            h1, h2 = np.full(n, float(dt)), np.zeros(n)
-            times = (t, t + 0.5 * dt, t + dt)
+            h1, h2 = np.broadcast_to(np.asarray(dt, dtype=float), (n,)).copy(), np.zeros(n)
+            times = (t, t + 0.5 * h1, t + h1)
         else:  # the stage times of rk4_step_split's two steps
             split = np.isfinite(split_at)
             h1 = np.where(split, split_at - t, dt)
@@ -239,6 +251,11 @@ class TorchStepper:
                                 for f in BodyTerms._fields))
         self.ship = ship_constants(particulars)
         self.n_P = self._tensor(n_P)
+        self._args = (particulars, coefficients, np.asarray(n_P, dtype=float), device)
+
+    def subset(self, rows):
+        p, c, n_P, device = self._args
+        return TorchStepper(p, c.select(rows), n_P[rows], device=self.device if device is None else device)
 
     def _tensor(self, a):
         return self.torch.as_tensor(np.ascontiguousarray(a, dtype=np.float64), device=self.device)
@@ -254,13 +271,20 @@ class TorchStepper:
             return torch.stack(model.state_derivatives(u, v, r, psi, X, Y, N, self.body))
 
         y = self._tensor(state)
+        if np.ndim(t) or np.ndim(dt):  # per-sample times and steps (an event's partial steps)
+            n = state.shape[1]
+            t, dt = (self._tensor(np.broadcast_to(a, (n,))) for a in (t, dt))
+            t_np = t.cpu().numpy()
+        else:
+            t_np = t
         with torch.no_grad():
             if split_at is None:
                 new = rk4_step(f, t, y, dt)
             else:  # rk4_step_split, with the per-sample steps as tensors
                 split = np.isfinite(split_at)
-                h1 = np.where(split, split_at - t, dt)
+                dt_np = dt.cpu().numpy() if torch.is_tensor(dt) else dt
+                h1 = np.where(split, split_at - t_np, dt_np)
                 first = rk4_step(f, t, y, self._tensor(h1))
-                second = rk4_step(f, self._tensor(t + h1), first, self._tensor(np.where(split, dt - h1, 0.0)))
+                second = rk4_step(f, self._tensor(t_np + h1), first, self._tensor(np.where(split, dt_np - h1, 0.0)))
                 new = torch.where(self._tensor(split).bool(), second, first)
         return new.cpu().numpy()

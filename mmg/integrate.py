@@ -31,8 +31,29 @@ def rk4_step_split(f, t: float, y: np.ndarray, dt: float, split_at: np.ndarray) 
     return np.where(inside, second, first)
 
 
-def crossing_time(t0: float, dt: float, g0: np.ndarray, g1: np.ndarray) -> np.ndarray:
-    """Time where g crosses zero on [t0, t0 + dt], by linear interpolation of its end values."""
+def crossing_time(t0, dt, g0: np.ndarray, g1: np.ndarray, slope0=None, slope1=None) -> np.ndarray:
+    """Time where g crosses zero upwards on [t0, t0 + dt] (g0 < 0 <= g1), per sample.
+
+    With the slopes dg/dt at both ends, the root of g's cubic Hermite interpolant (error
+    O(dt^4)), found by Newton's method kept inside the bracket by bisection; without them, the
+    root of the straight line through the end values (exact for an event linear in time).
+    """
     with np.errstate(divide="ignore", invalid="ignore"):
-        frac = np.where(g1 != g0, g0 / (g0 - g1), 1.0)
-    return t0 + dt * np.clip(frac, 0.0, 1.0)
+        frac = np.clip(np.where(g1 != g0, g0 / (g0 - g1), 1.0), 0.0, 1.0)
+        if slope0 is not None and slope1 is not None:
+            frac = _hermite_root(g0, g1, dt * slope0, dt * slope1, frac)
+    return t0 + dt * frac
+
+
+def _hermite_root(g0, g1, d0, d1, s, iterations: int = 12):
+    """Root in [0, 1] of the cubic Hermite through (0, g0, d0) and (1, g1, d1), g0 < 0 <= g1, from ``s``."""
+    # H(s) = g0 + d0 s + a s^2 + b s^3
+    a = 3.0 * (g1 - g0) - 2.0 * d0 - d1
+    b = 2.0 * (g0 - g1) + d0 + d1
+    lo, hi = np.zeros_like(s), np.ones_like(s)
+    for _ in range(iterations):
+        h = g0 + s * (d0 + s * (a + s * b))
+        lo, hi = np.where(h < 0.0, s, lo), np.where(h < 0.0, hi, s)
+        step = s - h / (d0 + s * (2.0 * a + 3.0 * s * b))
+        s = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
+    return s

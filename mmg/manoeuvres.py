@@ -5,7 +5,9 @@ and from where the steering gear started moving towards it. The actual rudder an
 exact function of time, the ramp at the steering gear's rate, so the integrator can evaluate
 it at any stage of a step. Events (a zig-zag's heading reaching b, a spiral's next step) are sign
 changes of :meth:`Manoeuvre.event` from negative to positive; :meth:`Manoeuvre.on_event` updates
-the rudder state of the samples that had one. Adding a manoeuvre touches this file only.
+the rudder state of the samples that had one. The simulator locates each sample's event inside
+its step (on a cubic Hermite interpolant of the event function when :meth:`Manoeuvre.event_slope`
+gives its rate, else on a straight line) and finishes the step from there under the new law. Adding a manoeuvre touches this file only.
 
 Angles at this interface are degrees (``rudder_deg``), radians inside; positive rudder turns the
 ship to starboard.
@@ -45,6 +47,11 @@ class RudderState:
         reach = self.rate * np.maximum(t - self.start_time, 0.0)
         return self.start_angle + np.clip(self.command - self.start_angle, -reach, reach)
 
+    def take(self, rows: np.ndarray) -> "RudderState":
+        """The state of the samples ``rows`` (a copy)."""
+        return RudderState(self.command[rows], self.start_time[rows], self.start_angle[rows], self.rate,
+                           self.phase[rows])
+
     def steer(self, t_event: np.ndarray, command: np.ndarray, hit: np.ndarray) -> None:
         """From ``t_event`` on, move towards ``command``, for the samples in ``hit``."""
         current = self.angle(t_event)
@@ -71,8 +78,9 @@ class Manoeuvre:
     """Base: a rudder law (initial command, events) plus a stopping rule and a time limit."""
 
     name = "manoeuvre"
-    # Default RK4 step in Lpp/U0, each shown by tests/test_convergence.py to reproduce a
-    # tight-tolerance solve_ivp within 1e-3 Lpp (turning) and 0.05 deg (zig-zag overshoots).
+    # Default RK4 step in Lpp/U0: the turning circle's and the zig-zag's are the largest shown by
+    # tests/test_convergence.py to reproduce a tight-tolerance solve_ivp within 1e-3 Lpp (turning
+    # indices) and 0.05 deg (zig-zag overshoots) with a margin for coefficient spreads.
     default_step = 0.02
 
     def initial_command_deg(self) -> float:
@@ -80,6 +88,11 @@ class Manoeuvre:
 
     def event(self, t: float, state: np.ndarray, rudder: RudderState):
         """Event function ``(sample,)``; an event fires where it crosses zero upwards. None: no events."""
+        return None
+
+    def event_slope(self, t: float, state: np.ndarray, rudder: RudderState):
+        """d(event)/dt ``(sample,)`` along the motion, for locating an event inside a step; None: the
+        event is linear in time (or no rate is known) and is located on a straight line."""
         return None
 
     def on_event(self, t_event: np.ndarray, state: np.ndarray, rudder: RudderState, hit: np.ndarray) -> None:
@@ -128,7 +141,9 @@ class Turning(Manoeuvre):
     pullout_lengths: float = 15.0
     max_lengths: float = 60.0
     name = "turning"
-    default_step = 0.08  # turning indices: 5e-5 Lpp from the adaptive solution at this step
+    # advance, transfer, tactical diameter within 1.4e-4 Lpp of the adaptive solution at this step
+    # (3.4e-4 over +-10 % coefficient spreads), steady diameter within 6.9e-4 (tests/test_convergence.py)
+    default_step = 0.4
 
     def __post_init__(self):
         self.rudder_deg = _check_angle("rudder angle", self.rudder_deg)
@@ -148,6 +163,9 @@ class Turning(Manoeuvre):
             return None
         # Only the first crossing counts: later phases push the threshold out of reach.
         return self._heading_change(state) - np.deg2rad(self.until_heading_deg) - 1e9 * rudder.phase
+
+    def event_slope(self, t, state, rudder):
+        return np.sign(self.rudder_deg) * state[2]  # dpsi/dt = r
 
     def on_event(self, t_event, state, rudder, hit):
         rudder.steer(t_event, np.zeros_like(rudder.command), hit)
@@ -190,6 +208,9 @@ class ZigZag(Manoeuvre):
     overshoots: int = 3
     max_lengths: float = 60.0
     name = "zigzag"
+    # reversals located inside the step: overshoots within 0.008 deg of the adaptive solution at
+    # this step, 0.015 deg over +-10 % coefficient spreads (tests/test_convergence.py)
+    default_step = 0.3
 
     def __post_init__(self):
         self.rudder_deg = abs(_check_angle("rudder angle", self.rudder_deg))
@@ -210,6 +231,9 @@ class ZigZag(Manoeuvre):
 
     def event(self, t, state, rudder):
         return self._direction(rudder) * state[5] - np.deg2rad(self.heading_deg)
+
+    def event_slope(self, t, state, rudder):
+        return self._direction(rudder) * state[2]  # dpsi/dt = r
 
     def on_event(self, t_event, state, rudder, hit):
         rudder.steer(t_event, -rudder.command, hit)

@@ -241,6 +241,32 @@ class _Run:
         self.saved_t.append(self.t)
         self.saved.append(self._snapshot())
 
+    def _through_event(self, rows: np.ndarray, t: float, t_new: float, g0, g1, new: np.ndarray) -> None:
+        """Redo the step [t, t_new] of the samples ``rows``, whose event fired inside it: locate the
+        event (:func:`mmg.integrate.crossing_time`), step to it, switch the rudder law there
+        (:meth:`Manoeuvre.on_event`) and step on to t_new under the new law; ``new[:, rows]`` is
+        replaced. Each sample's arithmetic is its own, so one sample alone and inside any batch
+        gives the same bits."""
+        m, rudder = self.m, self.rudder
+        y0, y1 = self.state[:, rows], new[:, rows]
+        before = rudder.take(rows)
+        slope0 = m.event_slope(t, y0, before)
+        slope1 = None if slope0 is None else m.event_slope(t_new, y1, before)
+        t_event = crossing_time(t, t_new - t, g0[rows], g1[rows], slope0, slope1)
+        part = self.rk4.subset(rows)
+        h = t_event - t
+        y_event = part.step(t, y0, h, before, _ramp_corner(before, t, h))
+        hit = np.zeros(self.n, dtype=bool)
+        hit[rows] = True
+        times = np.full(self.n, t_new)
+        times[rows] = t_event
+        at_event = new.copy()
+        at_event[:, rows] = y_event
+        m.on_event(times, at_event, rudder, hit)
+        after = rudder.take(rows)
+        h = t_new - t_event
+        new[:, rows] = part.step(t_event, y_event, h, after, _ramp_corner(after, t_event, h))
+
     def run(self, until: int | None = None, progress=None) -> None:
         """Step until every sample is done or diverged, or (``until``) to that step whatever they are."""
         if self._closing:
@@ -254,6 +280,11 @@ class _Run:
                 g0 = m.event(t, self.state, rudder)
                 new = self.rk4.step(t, self.state, dt, rudder, _ramp_corner(rudder, t, dt))
                 t_new = k * dt
+                if g0 is not None:
+                    g1 = m.event(t_new, new, rudder)
+                    hit = self.alive & (g0 < 0.0) & (g1 >= 0.0)
+                    if hit.any():
+                        self._through_event(np.flatnonzero(hit), t, t_new, g0, g1, new)
                 # flag divergence, freeze the flagged samples at their last good state
                 finite = np.isfinite(new).all(axis=0)
                 speed = np.hypot(new[0], new[1])
@@ -266,11 +297,6 @@ class _Run:
                     self.diverged_time[bad] = t_new
                     alive &= ~bad
                 self.state = state = np.where(alive, new, self.state)
-                if g0 is not None:
-                    g1 = m.event(t_new, state, rudder)
-                    hit = alive & (g0 < 0.0) & (g1 >= 0.0)
-                    if hit.any():
-                        m.on_event(crossing_time(t, dt, g0, g1), state, rudder, hit)
                 self.k, self.t = k, t_new
                 if k % self.save_every == 0 or k == self.n_steps:
                     self._save()

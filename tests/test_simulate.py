@@ -45,9 +45,11 @@ def test_batch_sample_equals_single_run(l7):
     rng = np.random.default_rng(3)
     base = l7.coefficients
     batch = mmg.Coefficients(base.names, base.values * (1 + 0.05 * rng.standard_normal((5, len(base.names)))))
-    together = simulate(l7, batch, ZigZag(20, 20))
+    # a step finer than the default, for over 100 common saved times; reversals still fall inside steps
+    dt = 0.1 * l7.particulars.Lpp / l7.particulars.U0
+    together = simulate(l7, batch, ZigZag(20, 20), dt=dt)
     for i in (0, 3):
-        alone = simulate(l7, batch.select([i]), ZigZag(20, 20))
+        alone = simulate(l7, batch.select([i]), ZigZag(20, 20), dt=dt)
         # the lone run stops at its own finish, the batch at the last sample's: compare common times
         common = np.intersect1d(together.time.values, alone.time.values)
         assert common.size > 100

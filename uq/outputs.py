@@ -96,6 +96,9 @@ class RunAtLeast(Manoeuvre):
     def event(self, t, state, rudder):
         return self.inner.event(t, state, rudder)
 
+    def event_slope(self, t, state, rudder):
+        return self.inner.event_slope(t, state, rudder)
+
     def on_event(self, t_event, state, rudder, hit):
         self.inner.on_event(t_event, state, rudder, hit)
 
