@@ -111,3 +111,19 @@ def test_crossing_time_on_a_cubic_is_exact():
     np.testing.assert_allclose(root, t0 + 0.3, rtol=0, atol=1e-14)
     linear = crossing_time(t0, dt, np.full(2, ends[0]), np.full(2, ends[1]))
     assert abs(linear[0] - 0.3) > 0.05
+
+
+def test_series_at_the_default_step_match_adaptive_solution(l7):
+    """The campaigns' time series (heading, yaw rate on a grid) from the coarse default step: cubic
+    Hermite between saved points with dpsi/dt = r and dr/dt from the model, within 0.05 deg / 0.05 deg/s."""
+    from uq.outputs import ManoeuvreModel, interpolate_series
+
+    man = ZigZag(20.0, 20.0)
+    unit = l7.particulars.Lpp / l7.particulars.U0
+    ref = simulate_adaptive(l7, manoeuvre=man, save_interval=0.01 * unit)
+    grid = np.linspace(0.0, 0.95 * float(ref.time[-1]), 121)[1:]
+    model = ManoeuvreModel(l7, man, outputs=(), series=("psi_deg", "r_deg_s"), time=tuple(grid))
+    got = model(l7.coefficients)
+    for name in ("psi_deg", "r_deg_s"):
+        np.testing.assert_allclose(got[name].values[0], interpolate_series(ref, name, grid)[0], rtol=0, atol=0.05,
+                                   err_msg=name)

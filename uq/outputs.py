@@ -25,10 +25,12 @@ import numpy as np
 import xarray as xr
 
 from mmg.coefficients import Coefficients
+from mmg.dynamics import VectorField
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
 from mmg.simulate import DEFAULT_SAVE_INTERVAL, simulate
+from mmg.trajectory import earth_velocities
 
 TURNING_OUTPUTS = (
     "advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp",
@@ -127,14 +129,55 @@ def _own_turn(traj: xr.Dataset, manoeuvre: Turning) -> xr.Dataset:
     return cut
 
 
+def yaw_accelerations(traj: xr.Dataset, ship: Ship, coefficients: Coefficients) -> np.ndarray:
+    """dr/dt [rad/s^2] at the saved states, ``(sample, time)``: the MMG right-hand side evaluated there."""
+    field = VectorField(ship.particulars, coefficients)
+    state = np.stack([traj[k].transpose("sample", "time").values for k in ("u", "v", "r", "x", "y", "psi")])
+    delta = traj["delta"].transpose("sample", "time").values
+    n_P = traj["n_P"].transpose("sample", "time").values
+    out = np.empty(delta.shape)
+    with np.errstate(all="ignore"):
+        for k in range(delta.shape[1]):
+            out[:, k] = field(state[:, :, k], delta[:, k], n_P[:, k])[2]
+    return out
+
+
+def _rates(traj: xr.Dataset, variable: str, t: np.ndarray, values: np.ndarray) -> np.ndarray:
+    """d(variable)/dt at the saved times, ``(sample, time)``: psi, x, y from the state (dpsi/dt = r,
+    Y&Y eq. 1 kinematics), r from ``traj["r_rate"]`` where present (:func:`yaw_accelerations`);
+    otherwise second-order finite differences on the saved grid."""
+    if variable == "r" and "r_rate" in traj:
+        return traj["r_rate"].transpose("sample", "time").values
+    if variable == "psi":
+        return traj["r"].transpose("sample", "time").values
+    if variable in ("x", "y"):
+        dx, dy = earth_velocities(traj)
+        return (dx if variable == "x" else dy).transpose("sample", "time").values
+    return np.gradient(values, t, axis=1) if t.size > 2 else np.gradient(values, t, axis=1, edge_order=1)
+
+
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:
-    """``SERIES[name]`` of every sample at ``time`` [s], ``(sample, time)``; NaN beyond a run's end."""
+    """``SERIES[name]`` of every sample at ``time`` [s], ``(sample, time)``; NaN beyond a run's end.
+
+    Cubic Hermite between saved points, with the rates of :func:`_rates` (so the RK4 step's coarse
+    saving costs the series little: at 0.3 Lpp/U0 the 20/20 heading is within 0.016 deg of a fine
+    solution where a straight line between the points is 0.27 deg off); a straight line where a rate is not finite.
+    """
     variable, factor, _, _ = SERIES[name]
     t = np.asarray(traj["time"].values, dtype=float)
-    values = traj[variable].transpose("sample", "time").values * factor
+    raw = traj[variable].transpose("sample", "time").values
+    values = raw * factor
     i = np.clip(np.searchsorted(t, time, side="right") - 1, 0, t.size - 2)
-    w = (time - t[i]) / (t[i + 1] - t[i])
+    h = t[i + 1] - t[i]
+    w = (time - t[i]) / h
     out = values[:, i] * (1.0 - w) + values[:, i + 1] * w
+    with np.errstate(invalid="ignore"):
+        rate = _rates(traj, variable, t, raw) * factor
+        d0, d1 = rate[:, i] * h, rate[:, i + 1] * h
+        w2, w3 = w * w, w * w * w
+        cubic = ((2 * w3 - 3 * w2 + 1) * values[:, i] + (w3 - 2 * w2 + w) * d0 + (3 * w2 - 2 * w3) * values[:, i + 1]
+                 + (w3 - w2) * d1)
+    out = np.where(np.isfinite(d0) & np.isfinite(d1), cubic, out)
     return np.where((time >= t[0]) & (time <= t[-1]), out, np.nan)
 
 
@@ -218,6 +261,8 @@ class ManoeuvreModel:
             for name, (values, units, long_name) in columns.items():
                 data[name] = ("sample", np.asarray(values, dtype=float), {"units": units, "long_name": long_name})
         grid = self.time_grid
+        if "r_deg_s" in self.series:
+            traj["r_rate"] = (("sample", "time"), yaw_accelerations(traj, self.ship, coefficients))
         for name in self.series:
             _, _, units, long_name = SERIES[name]
             data[name] = (("sample", "time"), interpolate_series(traj, name, grid), {"units": units, "long_name": long_name})
