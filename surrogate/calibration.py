@@ -190,8 +190,14 @@ class RudderReplay(Manoeuvre):
                 "replay_knots": int(self._t.size)}
 
 
+# The replays' RK4 steps [Lpp/U0]. A measured rudder history is followed through knots at least one
+# step apart, so the step must resolve the steering gear's ramps (a 40 deg reversal lasts 2.5 s on
+# the L7 model); the manoeuvres' coarse defaults (0.4, 0.3: 2.4 s, 1.8 s) do not.
+REPLAY_STEP_LPP_U0 = {"turning": 0.08, "zigzag": 0.02}
+
+
 def _standard_step(run_attrs: dict) -> float:
-    return Turning.default_step if run_attrs.get("manoeuvre") == "turning" else ZigZag.default_step
+    return REPLAY_STEP_LPP_U0["turning" if run_attrs.get("manoeuvre") == "turning" else "zigzag"]
 
 
 def replay_of(run: xr.Dataset, dt: float, tolerance_deg: float = RUDDER_TOLERANCE_DEG) -> RudderReplay:

@@ -16,7 +16,7 @@ import mmg
 from mmg.datasets import read_coefficient_file
 from mmg.manoeuvres import Turning, ZigZag
 from surrogate.calibration import (
-    RudderReplay, calibrate, format_report, integrated_autocorrelation, predict, prepare_run, rudder_knots,
+    REPLAY_STEP_LPP_U0, RudderReplay, calibrate, format_report, integrated_autocorrelation, predict, prepare_run, rudder_knots,
     run_calibration, simulate_prepared, write_calibrated_set,
 )
 
@@ -28,14 +28,15 @@ def synthetic_run(ship, truth, manoeuvre, hold_s=2.0, noise=NOISE, seed=0):
     ``hold_s``, replayed with the truth, plus seeded noise. Knots lie on the time-step grid so that
     the run's rudder is exactly piecewise linear at its samples."""
     p = ship.particulars
-    dt = manoeuvre.default_step * (p.Lpp / p.U0)  # as prepare_run computes it, to the last bit
-    closed = mmg.simulate(ship, truth, manoeuvre, save_interval=dt)
+    step = REPLAY_STEP_LPP_U0[manoeuvre.name]
+    dt = step * (p.Lpp / p.U0)  # as prepare_run computes it, to the last bit
+    closed = mmg.simulate(ship, truth, manoeuvre, dt=dt, save_interval=dt)
     t, d = closed.time.values, closed.delta.values[0]
     kt, kd = rudder_knots(np.r_[0.0, t + hold_s], np.r_[0.0, d], 0.05, min_spacing=2.05 * dt)
     kt, keep = np.unique(np.round(kt / dt) * dt, return_index=True)
     attrs = {k: closed.attrs[k] for k in ("manoeuvre", "rudder_angle_deg", "heading_angle_deg", "first_rudder")
              if k in closed.attrs}
-    law = RudderReplay(tuple(kt), tuple(np.degrees(kd[keep])), float(kt[-1]), manoeuvre.default_step,
+    law = RudderReplay(tuple(kt), tuple(np.degrees(kd[keep])), float(kt[-1]), step,
                        {**attrs, "execute_time": float(kt[1])})
     run = mmg.simulate(ship, truth, law, dt=dt, rudder_rate_deg_s=1e6, save_interval=dt)
     rng = np.random.default_rng(seed)
