@@ -5,18 +5,46 @@ gives a trajectory (an ``xarray.Dataset`` over ``(sample, time)``); ``indices(tr
 the ITTC indices over ``sample``; ``imo_criteria(...)`` the IMO MSC.137(76) verdict.
 """
 
-from mmg.coefficients import Coefficients, PARAMETERS
-from mmg.ship import Particulars, Ship
-from mmg.datasets import load_ship, load_coefficients, available_ships, available_coefficient_sets
-from mmg.manoeuvres import Spiral, Straight, Turning, ZigZag, pull_out
-from mmg.simulate import simulate
-from mmg.indices import indices, turning_indices, zigzag_indices, spiral_indices, pullout_indices
-from mmg.imo import imo_criteria, imo_verdict_json, imo_for_trajectory
-from mmg.freerunning import read_marin, read_csv_run, write_csv_run, read_run
-from mmg.data_paths import data_dir, marin_run_path
-from mmg.captive import CaptiveDataError, read_captive, write_captive, captive_frame
-from mmg.hmri import read_hmri
-from mmg.virtual_tank import MeasurementModel, paper_plan, virtual_captive_test
+from mmg.lazy import lazy_package
+
+_EXPORTS = {
+    "Coefficients": "mmg.coefficients",
+    "PARAMETERS": "mmg.coefficients",
+    "Particulars": "mmg.ship",
+    "Ship": "mmg.ship",
+    "load_ship": "mmg.datasets",
+    "load_coefficients": "mmg.datasets",
+    "available_ships": "mmg.datasets",
+    "available_coefficient_sets": "mmg.datasets",
+    "Spiral": "mmg.manoeuvres",
+    "Straight": "mmg.manoeuvres",
+    "Turning": "mmg.manoeuvres",
+    "ZigZag": "mmg.manoeuvres",
+    "pull_out": "mmg.manoeuvres",
+    "simulate": "mmg.simulate",
+    "indices": "mmg.indices",
+    "turning_indices": "mmg.indices",
+    "zigzag_indices": "mmg.indices",
+    "spiral_indices": "mmg.indices",
+    "pullout_indices": "mmg.indices",
+    "imo_criteria": "mmg.imo",
+    "imo_verdict_json": "mmg.imo",
+    "imo_for_trajectory": "mmg.imo",
+    "read_marin": "mmg.freerunning",
+    "read_csv_run": "mmg.freerunning",
+    "write_csv_run": "mmg.freerunning",
+    "read_run": "mmg.freerunning",
+    "data_dir": "mmg.data_paths",
+    "marin_run_path": "mmg.data_paths",
+    "CaptiveDataError": "mmg.captive",
+    "read_captive": "mmg.captive",
+    "write_captive": "mmg.captive",
+    "captive_frame": "mmg.captive",
+    "read_hmri": "mmg.hmri",
+    "MeasurementModel": "mmg.virtual_tank",
+    "paper_plan": "mmg.virtual_tank",
+    "virtual_captive_test": "mmg.virtual_tank",
+}
 
 __all__ = [
     "Coefficients",
@@ -35,3 +63,5 @@ __all__ = [
     "MeasurementModel", "paper_plan", "virtual_captive_test",
 ]
 __version__ = "0.1.0"
+
+lazy_package(__name__, _EXPORTS)

@@ -190,7 +190,7 @@ class NumbaStepper:
         angles = np.empty((5, n))
         for row, s in enumerate(times):
             angles[row] = rudder.angle(s)
-        out = np.empty_like(state)
+        out = np.empty(state.shape)  # C order, as the kernel's one compiled signature takes it
         self.kernel(np.ascontiguousarray(state), h1, h2, split, angles, self.n_P, self.ship, self.records, self.body, out)
         return out
 

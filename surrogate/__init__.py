@@ -8,16 +8,28 @@ second least-squares step). ``fit(captive_frame)`` sets ``coefficients_``, ``cov
 :func:`identify` does it in one call, :func:`write_coefficients` writes the TOML file.
 """
 
-from surrogate.ann import ANN
-from surrogate.errors import AbsentTestWarning, CaptiveDataError, IdentifiabilityError
-from surrogate.files import read_identification, write_coefficients
-from surrogate.identify import METHODS, CaptiveKFold, identify, tune_svm
-from surrogate.least_squares import LeastSquares
-from surrogate.stages import IDENTIFIED
-from surrogate.svm import SVM
+from mmg.lazy import lazy_package
+
+_EXPORTS = {
+    "ANN": "surrogate.ann",
+    "AbsentTestWarning": "surrogate.errors",
+    "CaptiveDataError": "surrogate.errors",
+    "IdentifiabilityError": "surrogate.errors",
+    "read_identification": "surrogate.files",
+    "write_coefficients": "surrogate.files",
+    "METHODS": "surrogate.identify",
+    "CaptiveKFold": "surrogate.identify",
+    "identify": "surrogate.identify",
+    "tune_svm": "surrogate.identify",
+    "LeastSquares": "surrogate.least_squares",
+    "IDENTIFIED": "surrogate.stages",
+    "SVM": "surrogate.svm",
+}
 
 __all__ = [
     "LeastSquares", "SVM", "ANN", "identify", "tune_svm", "CaptiveKFold", "METHODS", "write_coefficients",
     "read_identification", "IDENTIFIED", "CaptiveDataError", "IdentifiabilityError",
     "AbsentTestWarning",
 ]
+
+lazy_package(__name__, _EXPORTS)
