@@ -43,11 +43,14 @@ import numpy as np
 
 import mmg
 from mmg.forces import self_propulsion_rps
-from mmg.manoeuvres import Turning
+from mmg.manoeuvres import Turning, ZigZag
 from mmg.simulate import simulate
 
 DEFAULT_STEP = Turning.default_step  # the turning circle's default RK4 step [Lpp/U0]
-FAST_STEP = 0.2  # [Lpp/U0] the fast path's step: converged as tests/test_performance_backends.py shows
+FAST_STEP = DEFAULT_STEP  # [Lpp/U0] the headline's step: the library default (tests/test_convergence.py)
+# the defaults before reversals were located inside the step, for the speed-ups in the same run
+PREVIOUS_TURNING_STEP, PREVIOUS_ZIGZAG_STEP = 0.08, 0.02
+ZIGZAG_DEG = 20.0
 RUDDER_SAMPLE_SPACING = 0.02  # [Lpp/U0] of the rudder time series handed to shipmmg
 
 SHIP = "kvlcc2-l7"
@@ -350,10 +353,100 @@ def limit_loop():
     return _LIMIT_LOOP
 
 
+_ZIGZAG_LOOP = None
+
+
+def zigzag_limit_loop():
+    """The compiled single-sample zig-zag (None without Numba): ``n_runs`` a/b zig-zags one after
+    another, stepped by ``mmg.numba_kernels.rk4_sample_step`` as ``mmg.simulate`` steps a sample:
+    the ramp's corner a step boundary; a reversal located inside its step on the cubic Hermite of
+    the heading (with r at both ends, the same Newton-in-a-bracket as ``mmg.integrate.crossing_time``),
+    the step redone to it, the rudder reversed there and the step finished. Stops after the
+    reversal that completes ``overshoots`` overshoots. Returns the last run's final state, steps."""
+    global _ZIGZAG_LOOP
+    if _ZIGZAG_LOOP is not None or numba_version() is None:
+        return _ZIGZAG_LOOP
+    import numba
+
+    from mmg.numba_kernels import rk4_sample_step
+
+    @numba.njit(nogil=True)
+    def angle(t, command, start_time, start_angle, rate):  # mmg.manoeuvres.RudderState.angle
+        reach = rate * max(t - start_time, 0.0)
+        return start_angle + min(max(command - start_angle, -reach), reach)
+
+    @numba.njit(nogil=True)
+    def segment(y, t, h, command, start_time, start_angle, rate, n_P, p, c, body):
+        corner = start_time + abs(command - start_angle) / rate
+        margin = 1e-6 * h
+        if t + margin < corner < t + h - margin:
+            h1 = corner - t
+            h2 = h - h1
+            t2 = t + h1
+            y = rk4_sample_step(y, h1, angle(t, command, start_time, start_angle, rate),
+                                angle(t + 0.5 * h1, command, start_time, start_angle, rate),
+                                angle(t2, command, start_time, start_angle, rate), n_P, p, c, body)
+            return rk4_sample_step(y, h2, angle(t2, command, start_time, start_angle, rate),
+                                   angle(t2 + 0.5 * h2, command, start_time, start_angle, rate),
+                                   angle(t2 + h2, command, start_time, start_angle, rate), n_P, p, c, body)
+        return rk4_sample_step(y, h, angle(t, command, start_time, start_angle, rate),
+                               angle(t + 0.5 * h, command, start_time, start_angle, rate),
+                               angle(t + h, command, start_time, start_angle, rate), n_P, p, c, body)
+
+    @numba.njit(nogil=True)
+    def hermite_root(g0, g1, d0, d1):
+        s = min(max(g0 / (g0 - g1), 0.0), 1.0)
+        a = 3.0 * (g1 - g0) - 2.0 * d0 - d1
+        b = 2.0 * (g0 - g1) + d0 + d1
+        lo, hi = 0.0, 1.0
+        for _ in range(12):
+            h = g0 + s * (d0 + s * (a + s * b))
+            if h < 0.0:
+                lo = s
+            else:
+                hi = s
+            step = s - h / (d0 + s * (2.0 * a + 3.0 * s * b))
+            s = step if lo <= step <= hi else 0.5 * (lo + hi)
+        return s
+
+    @numba.njit(nogil=True)
+    def zigzag_runs(n_runs, U0, dt, n_steps, rate, rudder, heading, first, overshoots, n_P, p, c, body):
+        y = (U0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        steps = 0
+        for _ in range(n_runs):
+            y = (U0, 0.0, 0.0, 0.0, 0.0, 0.0)
+            command, start_time, start_angle, phase = first * rudder, 0.0, 0.0, 0
+            for k in range(n_steps):
+                t = k * dt
+                t_new = (k + 1) * dt
+                side = 1.0 if command > 0 else -1.0
+                g0 = side * y[5] - heading
+                z = segment(y, t, dt, command, start_time, start_angle, rate, n_P, p, c, body)
+                g1 = side * z[5] - heading
+                if g0 < 0.0 <= g1:
+                    s = hermite_root(g0, g1, dt * side * y[2], dt * side * z[2])
+                    t_event = t + dt * s
+                    y_event = segment(y, t, t_event - t, command, start_time, start_angle, rate, n_P, p, c, body)
+                    start_angle = angle(t_event, command, start_time, start_angle, rate)
+                    start_time = t_event
+                    command = -command
+                    phase += 1
+                    z = segment(y_event, t_event, t_new - t_event, command, start_time, start_angle, rate,
+                                n_P, p, c, body)
+                y = z
+                steps = k + 1
+                if phase > overshoots:
+                    break
+        return y, steps
+
+    _ZIGZAG_LOOP = zigzag_runs
+    return _ZIGZAG_LOOP
+
+
 class CompiledLimit:
     """Times :func:`limit_loop` on the benchmark case; ``run(n)`` -> wall time [s] of n runs."""
 
-    def __init__(self, ship, dt: float, n_steps_max: int):
+    def __init__(self, ship, dt: float, n_steps_max: int, zigzag: "mmg.ZigZag | None" = None):
         from mmg import numba_kernels
         from mmg.backends import BodyTerms, ship_constants
         from mmg.dynamics import RigidBody
@@ -363,12 +456,17 @@ class CompiledLimit:
         body = RigidBody.of(p, columns)
         self.args = dict(
             U0=p.U0, dt=dt, n_steps=n_steps_max, rate=math.radians(p.rudder_rate_deg_s),
-            command=math.radians(RUDDER_DEG), until=math.radians(UNTIL_HEADING_DEG),
             n_P=float(self_propulsion_rps(p, columns)[0]), p=ship_constants(p),
             c=numba_kernels.coefficient_records(columns, 1)[0],
             body=BodyTerms(*(float(np.asarray(getattr(body, f)).ravel()[0]) for f in BodyTerms._fields)),
         )
-        self.loop = limit_loop()
+        if zigzag is None:
+            self.args.update(command=math.radians(RUDDER_DEG), until=math.radians(UNTIL_HEADING_DEG))
+            self.loop = limit_loop()
+        else:
+            self.args.update(rudder=math.radians(zigzag.rudder_deg), heading=math.radians(zigzag.heading_deg),
+                             first=1.0 if zigzag.first == "starboard" else -1.0, overshoots=zigzag.overshoots)
+            self.loop = zigzag_limit_loop()
         self.final, self.steps = self.loop(1, **self.args)  # compile
 
     def run(self, n_runs: int) -> float:
@@ -385,6 +483,60 @@ class CompiledLimit:
             for f in [pool.submit(self.loop, n_runs // threads, **self.args) for _ in range(threads)]:
                 f.result()
             return time.perf_counter() - t0
+
+
+def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, previous: bool = True) -> dict:
+    """20/20 zig-zags of the batch ``coef`` at ``ZigZag.default_step``, alternating with the compiled
+    single-sample zig-zag (:func:`zigzag_limit_loop`) on one core and on all; with ``previous``, the
+    batch also at the step the library used before reversals were located inside the step."""
+    man = ZigZag(ZIGZAG_DEG, ZIGZAG_DEG)
+    p = ship.particulars
+    unit = p.Lpp / p.U0
+    dt = ZigZag.default_step * unit
+    n = coef.n_samples
+    nominal = simulate(ship, None, man, backend=backend)
+    n_steps = int(round(float(nominal["time"].values[-1]) / dt))
+    out = {"manoeuvre": f"zig-zag {ZIGZAG_DEG:g}/{ZIGZAG_DEG:g}, first rudder to starboard, 3 overshoots",
+           "dt_lpp_u0": ZigZag.default_step, "n_steps": n_steps, "samples": n}
+    limit = CompiledLimit(ship, dt, 10 * n_steps, zigzag=man) if numba_version() is not None else None
+    times, limit_times, limit_all = [], [], []
+    log(f"mmg-uq: 20/20 zig-zag, {n} samples x {repeats}" + (" (alternating with the compiled limit)" if limit else ""))
+    ds = None
+    for _ in range(repeats):
+        if limit is not None:
+            limit_times.append(limit.run(n))
+            limit_all.append(limit.run_threads(n, cores))
+        t0 = time.perf_counter()
+        ds = simulate(ship, coef, man, backend=backend)
+        times.append(time.perf_counter() - t0)
+    best = min(times)
+    out.update(per_s=n / best, best_s=best, median_s=statistics.median(times), repeats=repeats,
+               finished=int(ds["finished"].values.sum()), diverged=int(ds["diverged"].values.sum()))
+    if limit is None:
+        out["compiled_limit"] = {"installed": False, "install": "pip install numba"}
+    else:
+        final = nominal[["u", "v", "r", "x", "y", "psi"]].isel(sample=0, time=-1)
+        per_core = n / min(limit_times)
+        out["compiled_limit"] = {
+            "per_core_per_s": per_core, "cores": cores, "limit_per_s": per_core * cores,
+            "measured_on_all_cores_per_s": n / min(limit_all), "best_s": min(limit_times),
+            "median_s": statistics.median(limit_times), "repeats": len(limit_times),
+            "check_against_batched_run": {
+                "steps": limit.steps, "batched_steps": int(ds.sizes["time"]) - 1,
+                "final_state_max_rel_diff": max(abs(a - float(final[k])) / max(abs(float(final[k])), 1e-300)
+                                                for a, k in zip(limit.final, ("u", "v", "r", "x", "y", "psi")))},
+            "method": "zigzag_limit_loop: mmg.numba_kernels.rk4_sample_step in an njit loop over one sample at a "
+                      "time, the same ramp-corner split and in-step reversal; per core x cores"}
+        out["fraction_of_limit"] = out["per_s"] / out["compiled_limit"]["limit_per_s"]
+        out["fraction_of_measured_limit"] = out["per_s"] / out["compiled_limit"]["measured_on_all_cores_per_s"]
+    if previous:
+        log(f"mmg-uq: 20/20 zig-zag at the previous default step {PREVIOUS_ZIGZAG_STEP}, {n} samples x 1")
+        t0 = time.perf_counter()
+        simulate(ship, coef, man, dt=PREVIOUS_ZIGZAG_STEP * unit, backend=backend)
+        wall = time.perf_counter() - t0
+        out["previous_default_step"] = {"dt_lpp_u0": PREVIOUS_ZIGZAG_STEP, "per_s": n / wall, "best_s": wall, "repeats": 1}
+        out["speedup_over_previous_default_step"] = out["per_s"] / (n / wall)
+    return out
 
 
 def _torch_version():
@@ -491,6 +643,9 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
                       "sample at a time, same dt and ramp-corner split, stopping at 360 deg; per core x cores",
         }
 
+    zigzag = zigzag_benchmark(ship, batch(ship, n_top, perturb, seed), backend, repeats_large, log, cores,
+                              previous=backends_table)
+
     # every backend at the largest batch, and the default step for comparison with earlier figures
     by_backend, default_step = {}, {}
     if backends_table:
@@ -513,6 +668,12 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
         default_step["n_steps"] = int(round(float(ds0["time"].values[-1]) / (DEFAULT_STEP * unit)))
         default_step["step_error_vs_dt_over_%d" % REFINE] = relative(indices_of_dataset(
             simulate(ship, None, manoeuvre(), save_interval=DEFAULT_STEP * unit), p.Lpp), fine_idx)
+        # the step the library defaulted to before the reversal was located inside the step
+        log(f"mmg-uq: {used_backend} at the previous default step {PREVIOUS_TURNING_STEP}, {n_top} samples x {repeats_large}")
+        best, median, _ = timed(lambda: run(coef, dt_s=PREVIOUS_TURNING_STEP * unit), repeats_large)
+        default_step["previous_default_step"] = {"dt_lpp_u0": PREVIOUS_TURNING_STEP, "backend": used_backend,
+                                                 "per_s": n_top / best, "best_s": best, "median_s": median}
+        default_step["speedup_over_previous_default_step"] = batched[top] / (n_top / best)
 
     # shipmmg, one ship at a time
     mmg_3dof = import_shipmmg()
@@ -602,6 +763,9 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
         # machine gave at that moment (a shared machine's other load takes from both alike)
         "fraction_of_measured_limit": None if compiled is None else batched[top] / compiled["measured_on_all_cores_per_s"],
         "compiled_limit": compiled if compiled is not None else {"installed": False, "install": "pip install numba"},
+        "zigzag_per_s": zigzag["per_s"],
+        "compiled_limit_zigzag_per_s": zigzag["compiled_limit"].get("limit_per_s"),
+        "zigzag": zigzag,
         "batched_per_s_by_backend": by_backend,
         "default_step": default_step,
         "timing": "time.perf_counter; best of `repeats` runs (medians alongside); batched: n / wall time of "
