@@ -34,7 +34,7 @@ def run_report(out: Path, quick: bool, workers: int | None, seed: int) -> dict:
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     load_before = list(os.getloadavg())
     t0 = time.perf_counter()
-    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True)
+    proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
     result = {"command": " ".join(["mmguq"] + cmd[3:]), "returncode": proc.returncode, "wall_s": wall,
               "load_average_before": load_before, "load_average_after": list(os.getloadavg())}

@@ -446,7 +446,7 @@ def zigzag_limit_loop():
 class CompiledLimit:
     """Times :func:`limit_loop` on the benchmark case; ``run(n)`` -> wall time [s] of n runs."""
 
-    def __init__(self, ship, dt: float, n_steps_max: int, zigzag: "mmg.ZigZag | None" = None):
+    def __init__(self, ship, dt: float, n_steps_max: int, zigzag: ZigZag | None = None):
         from mmg import numba_kernels
         from mmg.backends import BodyTerms, ship_constants
         from mmg.dynamics import RigidBody

@@ -47,7 +47,7 @@ class RudderState:
         reach = self.rate * np.maximum(t - self.start_time, 0.0)
         return self.start_angle + np.clip(self.command - self.start_angle, -reach, reach)
 
-    def take(self, rows: np.ndarray) -> "RudderState":
+    def take(self, rows: np.ndarray) -> RudderState:
         """The state of the samples ``rows`` (a copy)."""
         return RudderState(self.command[rows], self.start_time[rows], self.start_angle[rows], self.rate,
                            self.phase[rows])
@@ -93,7 +93,6 @@ class Manoeuvre:
     def event_slope(self, t: float, state: np.ndarray, rudder: RudderState):
         """d(event)/dt ``(sample,)`` along the motion, for locating an event inside a step; None: the
         event is linear in time (or no rate is known) and is located on a straight line."""
-        return None
 
     def on_event(self, t_event: np.ndarray, state: np.ndarray, rudder: RudderState, hit: np.ndarray) -> None:
         pass
