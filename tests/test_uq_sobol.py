@@ -139,3 +139,23 @@ def test_time_resolved_indices_come_over_series_parameter_time():
     assert np.all(np.isnan(ds["S1_series"].sel(series="y_t", time=0.0)))
     np.testing.assert_allclose(ds["S1_series"].sel(series="y_t", time=2.0), ds["S1"].sel(output="y"), rtol=1e-9)
     np.testing.assert_allclose(ds["S1"].sel(output="y"), [0.2, 0.8], atol=0.03)
+
+
+@pytest.mark.parametrize("d,n", [(3, 64), (12, 256)])
+def test_first_and_total_order_are_salibs_numbers(d, n):
+    """The analysis's own first/total-order estimator gives SALib's analyze.sobol results bit for bit
+    (same bootstrap draws, same arithmetic), grouped or not."""
+    from SALib.analyze import sobol as salib_sobol
+
+    from uq.sobol import first_and_total_order
+
+    y = np.random.default_rng(d).standard_normal(n * (d + 2)) ** 3 + 2.0
+    names = [f"x{i}" for i in range(d)]
+    problems = [{"num_vars": d, "names": names, "bounds": [[0, 1]] * d},
+                {"num_vars": 2 * d, "names": names + [f"z{i}" for i in range(d)], "bounds": [[0, 1]] * (2 * d),
+                 "groups": [f"g{i}" for i in range(d)] * 2}]
+    for problem in problems:
+        ref = salib_sobol.analyze(problem, y, calc_second_order=False, num_resamples=100, conf_level=0.95, seed=77)
+        ours = first_and_total_order(y, d, 100, 0.95, 77)
+        for key in ("S1", "S1_conf", "ST", "ST_conf"):
+            np.testing.assert_array_equal(ours[key], np.asarray(ref[key]), err_msg=key)
