@@ -25,7 +25,8 @@ import numpy as np
 import xarray as xr
 
 from mmg.coefficients import Coefficients
-from mmg.dynamics import VectorField
+from mmg.dynamics import RigidBody, state_derivatives
+from mmg.forces import mmg_forces
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
@@ -130,16 +131,14 @@ def _own_turn(traj: xr.Dataset, manoeuvre: Turning) -> xr.Dataset:
 
 
 def yaw_accelerations(traj: xr.Dataset, ship: Ship, coefficients: Coefficients) -> np.ndarray:
-    """dr/dt [rad/s^2] at the saved states, ``(sample, time)``: the MMG right-hand side evaluated there."""
-    field = VectorField(ship.particulars, coefficients)
-    state = np.stack([traj[k].transpose("sample", "time").values for k in ("u", "v", "r", "x", "y", "psi")])
-    delta = traj["delta"].transpose("sample", "time").values
-    n_P = traj["n_P"].transpose("sample", "time").values
-    out = np.empty(delta.shape)
+    """dr/dt [rad/s^2] at the saved states, ``(sample, time)``: the MMG right-hand side evaluated there
+    (Y&Y 2015 eq. 4), in one call over samples and times (the coefficients broadcast along time)."""
+    columns = {k: v[:, None] for k, v in coefficients.columns().items()}
+    p = ship.particulars
+    u, v, r, psi, delta, n_P = (traj[k].transpose("sample", "time").values for k in ("u", "v", "r", "psi", "delta", "n_P"))
     with np.errstate(all="ignore"):
-        for k in range(delta.shape[1]):
-            out[:, k] = field(state[:, :, k], delta[:, k], n_P[:, k])[2]
-    return out
+        f = mmg_forces(u, v, r, delta, n_P, p, columns)
+        return state_derivatives(u, v, r, psi, f.X, f.Y, f.N, RigidBody.of(p, columns))[2]
 
 
 def _rates(traj: xr.Dataset, variable: str, t: np.ndarray, values: np.ndarray) -> np.ndarray:
