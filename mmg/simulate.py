@@ -246,7 +246,8 @@ class _Run:
         event (:func:`mmg.integrate.crossing_time`), step to it, switch the rudder law there
         (:meth:`Manoeuvre.on_event`) and step on to t_new under the new law; ``new[:, rows]`` is
         replaced. Each sample's arithmetic is its own, so one sample alone and inside any batch
-        gives the same bits."""
+        gives the same bits. One event per sample per step: a zig-zag's next reversal needs a 2b
+        swing, a spiral's holds and a replay's knots are steps apart."""
         m, rudder = self.m, self.rudder
         y0, y1 = self.state[:, rows], new[:, rows]
         before = rudder.take(rows)

@@ -33,8 +33,12 @@ SVM_OPTIONS = dict(C=10.0, epsilon=0.01, max_iter=100_000)
 
 @pytest.fixture(scope="module")
 def truth_runs(symmetric_l7):
-    """The MMG truth: the symmetric KVLCC2 L7 (Eqs. 9-11 need no asymmetry terms) in both turns and zig-zags."""
-    return [mmg.simulate(symmetric_l7, manoeuvre=m) for m in MANOEUVRES]
+    """The MMG truth: the symmetric KVLCC2 L7 (Eqs. 9-11 need no asymmetry terms) in both turns and zig-zags.
+
+    Saved about every 0.1 Lpp/U0 (steps of 0.08 and 0.02 Lpp/U0), finer than the default steps'
+    saving: the captive plan below takes a row from every saved state."""
+    unit = symmetric_l7.particulars.Lpp / symmetric_l7.particulars.U0
+    return [mmg.simulate(symmetric_l7, manoeuvre=m, dt=(0.08 if m.name == "turning" else 0.02) * unit) for m in MANOEUVRES]
 
 
 @pytest.fixture(scope="module")
