@@ -360,9 +360,10 @@ def zigzag_limit_loop():
     """The compiled single-sample zig-zag (None without Numba): ``n_runs`` a/b zig-zags one after
     another, stepped by ``mmg.numba_kernels.rk4_sample_step`` as ``mmg.simulate`` steps a sample:
     the ramp's corner a step boundary; a reversal located inside its step on the cubic Hermite of
-    the heading (with r at both ends, the same Newton-in-a-bracket as ``mmg.integrate.crossing_time``),
-    the step redone to it, the rudder reversed there and the step finished. Stops after the
-    reversal that completes ``overshoots`` overshoots. Returns the last run's final state, steps."""
+    the heading (with r at both ends, the Newton-in-a-bracket of ``mmg.integrate.crossing_time``),
+    then one Newton step on the partial step's own heading; the step redone to the reversal, the
+    rudder reversed there and the step finished. Stops after the reversal that completes
+    ``overshoots`` overshoots. Returns the last run's final state and step count."""
     global _ZIGZAG_LOOP
     if _ZIGZAG_LOOP is not None or numba_version() is None:
         return _ZIGZAG_LOOP
@@ -426,6 +427,11 @@ def zigzag_limit_loop():
                 if g0 < 0.0 <= g1:
                     s = hermite_root(g0, g1, dt * side * y[2], dt * side * z[2])
                     t_event = t + dt * s
+                    y_event = segment(y, t, t_event - t, command, start_time, start_angle, rate, n_P, p, c, body)
+                    # the Newton step on the partial step's own event, as mmg.simulate takes it
+                    better = min(max(t_event - (side * y_event[5] - heading) / (side * y_event[2]), t), t_new)
+                    if math.isfinite(better):
+                        t_event = better
                     y_event = segment(y, t, t_event - t, command, start_time, start_angle, rate, n_P, p, c, body)
                     start_angle = angle(t_event, command, start_time, start_angle, rate)
                     start_time = t_event

@@ -257,6 +257,15 @@ class _Run:
         part = self.rk4.subset(rows)
         h = t_event - t
         y_event = part.step(t, y0, h, before, _ramp_corner(before, t, h))
+        if slope0 is not None:
+            # one Newton step on the event of the partial step itself: the interpolant's error, and
+            # that of a slope that leaves out a term (an event with a yaw-rate lead), drop out
+            g_event, slope = m.event(t_event, y_event, before), m.event_slope(t_event, y_event, before)
+            with np.errstate(all="ignore"):
+                better = np.clip(t_event - g_event / slope, t, t_new)
+            t_event = np.where(np.isfinite(better), better, t_event)
+            h = t_event - t
+            y_event = part.step(t, y0, h, before, _ramp_corner(before, t, h))
         hit = np.zeros(self.n, dtype=bool)
         hit[rows] = True
         times = np.full(self.n, t_new)

@@ -127,3 +127,15 @@ def test_series_at_the_default_step_match_adaptive_solution(l7):
     for name in ("psi_deg", "r_deg_s"):
         np.testing.assert_allclose(got[name].values[0], interpolate_series(ref, name, grid)[0], rtol=0, atol=0.05,
                                    err_msg=name)
+
+
+def test_trial_zigzag_with_a_reversal_delay_matches_adaptive_solution(l7):
+    """A reversal with a yaw-rate lead (mmg.procedure.TrialZigZag: its event has a term the slope leaves
+    out) is still located to RK4's accuracy: the partial step's own event corrects the crossing."""
+    from mmg.procedure import TrialZigZag
+
+    man = TrialZigZag(20.0, 20.0, heading_offset_deg=-1.0, reversal_delay_s=0.28)
+    ref = zigzag_indices(simulate_adaptive(l7, manoeuvre=man)).overshoot_deg.values[0, :3]
+    rk4 = zigzag_indices(simulate(l7, manoeuvre=man)).overshoot_deg.values[0, :3]
+    assert np.isfinite(ref).all() and np.isfinite(rk4).all()
+    np.testing.assert_allclose(rk4, ref, atol=0.05, rtol=0)
