@@ -654,7 +654,7 @@ def build_parser() -> argparse.ArgumentParser:
                      help="indices: the captive prior, hmri (least squares on the HMRI tests), virtual, or a "
                           "coefficient file with a [covariance] (default: hmri)")
     cal.add_argument("--prior-scale", type=float, default=None,
-                     help="indices: factor on the prior's standard deviations (default: the cross-validated 3)")
+                     help="indices: factor on the prior's standard deviations (default: the cross-validated 2)")
     cal.add_argument("--parameters", default=None,
                      help="replay: coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
     cal.add_argument("--ship", default="kvlcc2-l7")

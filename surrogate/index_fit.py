@@ -527,9 +527,12 @@ def summarise(rows: Sequence[dict]) -> dict:
 
 # --- the calibrate command's job -------------------------------------------------------------------
 
-DEFAULT_PRIOR_SCALE = 3.0
-"""The captive prior's standard deviations are multiplied by this before the fit: chosen by
-leave-one-run-out cross-validation over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py)."""
+DEFAULT_PRIOR_SCALE = 2.0
+"""The captive prior's standard deviations are multiplied by this before the fit: chosen among 1, 2, 3
+and 10 by the held-out interval score of leave-one-run-out cross-validation over the 13 MARIN and
+HSVA runs (benchmarks/holdout_cv.py: 6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1): the HMRI
+least-squares covariance holds the regressions' noise only, not how far a free-running model is
+from the captive one."""
 
 
 def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
