@@ -91,7 +91,8 @@ def facility_holdout(ship, targets, prior, n_samples: int, seed: int) -> dict:
         for kind, index in (("os1", "overshoot_1_deg"), ("os2", "overshoot_2_deg")):
             r = pr.indices.loc[index]
             rows.append({"run": pr.name, "kind": kind, "units": "deg", "measured": r["measured"],
-                         "predicted": r["calibrated"], "inside": bool(r["inside"]),
+                         "predicted": r["calibrated"], "inside": bool(r["inside"]), "lower": r["lower"],
+                         "upper": r["upper"],
                          "halfwidth": (r["upper"] - r["lower"]) / 2, "parameter_halfwidth": (r["upper"] - r["lower"]) / 2,
                          "discrepancy_halfwidth": 0.0, "diverged_samples": 0})
     out["replay fit (heading, yaw rate, speed)"] = summarise(rows)

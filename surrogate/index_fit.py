@@ -7,7 +7,7 @@ saw with errors several times its parameter uncertainty (issue 15). Two reasons,
    reversal delay and heading reference of :mod:`mmg.procedure`. Every zig-zag is predicted with
    the procedure of its facility, measured from that facility's runs in the fitting set (the mean
    of :func:`mmg.procedure.measure_procedure` over them; a facility with no fitted run gets the
-   mean of the facility means).
+   mean of the facilities' reversal delays and no heading offset).
 2. **What the coefficients and the model get wrong.** A Gauss-Newton / Levenberg-Marquardt fit of
    the coefficients to the measured indices (overshoots 1 and 2 of the zig-zags; advance and
    tactical diameter of the turns), regularised by the prior of a captive identification
@@ -115,16 +115,19 @@ def target_of(run: xr.Dataset, name: str | None = None) -> Target:
 
 
 def facility_procedures(targets: Sequence[Target]) -> dict[str, Procedure]:
-    """Mean measured procedure per facility, plus ``"*"``: the mean of the facility means."""
+    """Mean measured procedure per facility, plus ``"*"`` for a facility with no fitted run: the mean of the
+    facilities' reversal delays, with no heading offset."""
     by = {}
     for t in targets:
         if t.procedure is not None:
             by.setdefault(t.facility, []).append(t.procedure)
     means = {f: Procedure.mean(ps, source=f"mean of {len(ps)} {f} zig-zags") for f, ps in by.items()}
     if means:
-        pooled = Procedure(float(np.mean([p.heading_offset_deg for p in means.values()])),
-                           float(np.mean([p.reversal_delay_s for p in means.values()])),
-                           sum(p.n_reversals for p in means.values()), f"mean of the facilities {', '.join(means)}")
+        # another facility's heading reference says nothing of this one's: the pooled procedure keeps the
+        # mean reversal delay (a helmsman or autopilot reacts late everywhere) and no heading offset
+        pooled = Procedure(0.0, float(np.mean([p.reversal_delay_s for p in means.values()])),
+                           sum(p.n_reversals for p in means.values()),
+                           f"mean reversal delay of the facilities {', '.join(means)}, no heading offset")
     else:
         pooled = Procedure(source="standard (no zig-zag in the fitting runs)")
     means["*"] = pooled
@@ -502,6 +505,8 @@ def interval_score(row: dict, level: float = 0.95) -> float:
 def summarise(rows: Sequence[dict]) -> dict:
     """Held-out metrics of prediction rows: MAE per kind, coverage of the bands, median half-widths,
     the mean interval score (:func:`interval_score`)."""
+    missing = [r for r in rows if not math.isfinite(r["predicted"])]
+    rows = [r for r in rows if math.isfinite(r["predicted"])]
     by = {}
     for r in rows:
         by.setdefault(r["kind"], []).append(r)
@@ -512,7 +517,8 @@ def summarise(rows: Sequence[dict]) -> dict:
         "mae_deg": {k: mae[k] for k in ("os1", "os2") if k in mae},
         "mae_lpp": {k: mae[k] for k in ("advance", "tactical_diameter") if k in mae},
         "bias": bias,
-        "coverage_95": float(np.mean([r["inside"] for r in rows])) if rows else float("nan"),
+        "coverage_95": float(np.sum([r["inside"] for r in rows]) / (len(rows) + len(missing)))
+        if rows or missing else float("nan"),
         "coverage_95_by_kind": {k: float(np.mean([r["inside"] for r in rs])) for k, rs in by.items()},
         "median_band_width_deg": float(np.median([r["halfwidth"] for r in deg])) if deg else float("nan"),
         "median_parameter_halfwidth_deg": float(np.median([r["parameter_halfwidth"] for r in deg])) if deg else float("nan"),
@@ -521,6 +527,7 @@ def summarise(rows: Sequence[dict]) -> dict:
         if any(r["units"] == "Lpp" for r in rows) else float("nan"),
         "interval_score": float(np.mean([interval_score(r) for r in rows])) if rows else float("nan"),
         "n_indices": len(rows),
+        "not_predicted": [f"{r['run']} {r['kind']}" for r in missing],
         "diverged_samples": int(sum(r["diverged_samples"] for r in rows)),
     }
 

@@ -65,6 +65,7 @@ def test_facility_procedures_are_means_per_facility():
     procs = facility_procedures([t("A", 0.2, 0.2), t("A", 0.4, 0.3), t("B", -1.0, 0.1)])
     assert procs["A"].heading_offset_deg == pytest.approx(0.3) and procs["A"].reversal_delay_s == pytest.approx(0.25)
     assert procs["*"].reversal_delay_s == pytest.approx((0.25 + 0.1) / 2)  # mean of the facility means
+    assert procs["*"].heading_offset_deg == 0.0  # another facility's heading reference does not carry over
 
 
 @pytest.fixture(scope="module")
