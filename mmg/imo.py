@@ -161,13 +161,32 @@ def _plain(value):
 
 
 def imo_verdict_json(criteria: pd.DataFrame) -> dict:
-    """The verdict of :func:`imo_criteria` as a JSON-ready dict: ``passed`` is over the assessable criteria (None if none)."""
+    """The verdict of :func:`imo_criteria` as a JSON-ready dict.
+
+    ``criteria_passed``, ``criteria_failed`` and ``not_assessed`` name the criteria in each state;
+    ``passed`` is the verdict over the assessed criteria only (True, False, or None if none could be
+    assessed), and ``verdict`` says so in words, with how many of the criteria it covers.
+    """
     rows = [{key: _plain(value) for key, value in row.items()} for row in criteria.to_dict(orient="records")]
-    assessed = [row["passed"] for row in rows if row["passed"] is not None]
+    passed = [row["criterion"] for row in rows if row["passed"] is True]
+    failed = [row["criterion"] for row in rows if row["passed"] is False]
+    missing = [row["criterion"] for row in rows if row["passed"] is None]
+    assessed = len(passed) + len(failed)
+    if not assessed:
+        verdict = f"not assessed: none of the {len(rows)} criteria can be assessed from this run"
+    else:
+        verdict = (f"{'fails' if failed else 'passes'} the {assessed} of {len(rows)} criteria that could be assessed"
+                   + (f" (failed: {', '.join(failed)})" if failed else "")
+                   + (f"; not assessed: {', '.join(missing)}" if missing else ""))
     return {
         **{key: _plain(value) for key, value in criteria.attrs.items()},
-        "passed": all(assessed) if assessed else None,
-        "not_assessed": [row["criterion"] for row in rows if row["passed"] is None],
+        "passed": (not failed) if assessed else None,
+        "verdict": verdict,
+        "n_assessed": assessed,
+        "n_criteria": len(rows),
+        "criteria_passed": passed,
+        "criteria_failed": failed,
+        "not_assessed": missing,
         "criteria": rows,
     }
 

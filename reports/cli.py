@@ -13,6 +13,10 @@ from pathlib import Path
 import numpy as np
 
 
+MAX_FAILED = 0.01
+"""Largest share of failed (diverged) runs a campaign accepts, here and in ``mmguq report``."""
+
+
 class UsageError(Exception):
     """Bad input: reported as one line, exit status 2."""
 
@@ -174,12 +178,26 @@ def _manoeuvre(args):
     if kind == "turning":
         return Turning(args.rudder, until_heading_deg=args.until_heading)
     if kind == "pullout":
-        return pull_out(args.rudder, steady_heading_deg=args.until_heading)
+        return pull_out(args.rudder, steady_heading_deg=args.until_heading, lengths_after=args.lengths_after)
     if kind == "zigzag":
-        return ZigZag(args.angle, args.heading, first=args.first, overshoots=args.overshoots)
+        return ZigZag(abs(args.angle), args.heading, first=_first_side(args), overshoots=args.overshoots)
     if kind == "spiral":
         return Spiral(spiral_steps(args.max_rudder), hold_lengths=args.hold_lengths)
     raise UsageError(f"unknown manoeuvre {kind!r}")
+
+
+def _first_side(args) -> str:
+    """The zig-zag's first rudder side: ``--first``, or from the sign of ``--angle`` (negative: port)."""
+    if args.angle < 0:
+        if args.first == "starboard":
+            raise UsageError(f"--angle {args.angle:g} means first rudder to port, but --first starboard was given: "
+                             "give a positive angle with --first, or a negative angle alone")
+        return "port"
+    return args.first or "starboard"
+
+
+INTEGER_INDICES = ("turn_direction", "first_turn_direction")
+"""Indices that are whole numbers (+1 / -1): printed and written as integers."""
 
 
 def _finite(value: float):
@@ -196,7 +214,11 @@ def indices_summary(traj) -> dict:
     out = {}
     for name, da in ds.data_vars.items():
         values = np.atleast_1d(np.asarray(da.values, dtype=float))
-        if da.ndim == 0:
+        if da.dtype == bool:
+            out[name] = bool(values[0])
+        elif da.ndim == 0 and name in INTEGER_INDICES and math.isfinite(values[0]):
+            out[name] = int(values[0])
+        elif da.ndim == 0:
             out[name] = _finite(values[0])
         else:
             out[name] = [_finite(v) for v in values if math.isfinite(v)]
@@ -214,7 +236,9 @@ def _print_table(title: str, rows: list[tuple[str, object]]) -> None:
     width = max(len(k) for k, _ in rows) if rows else 0
     for key, value in rows:
         if isinstance(value, list):
-            value = ", ".join(f"{v:.3f}" for v in value) if value else "-"
+            value = ", ".join(f"{v:.3f}" if isinstance(v, float) else str(v) for v in value) if value else "-"
+        elif isinstance(value, bool):
+            value = "yes" if value else "no"
         elif isinstance(value, float):
             value = f"{value:.4f}"
         elif value is None:
@@ -222,38 +246,63 @@ def _print_table(title: str, rows: list[tuple[str, object]]) -> None:
         print(f"  {key:<{width}}  {value}")
 
 
-def cmd_simulate(args) -> int:
+def _simulate_one(ship, args, manoeuvre):
     from mmg.simulate import simulate
-    from mmg.trajectory import save_netcdf
 
-    ship = _ship(args)
-    traj = simulate(ship, manoeuvre=_manoeuvre(args), n_P=args.rps, rudder_rate_deg_s=args.rudder_rate)
+    traj = simulate(ship, manoeuvre=manoeuvre, n_P=args.rps, rudder_rate_deg_s=args.rudder_rate)
     if bool(traj.diverged.values[0]):
         raise UsageError(
             f"the simulation diverged ({traj.diverged_reason.values[0]}) at t = {float(traj.diverged_time.values[0]):.1f} s"
         )
+    return traj
+
+
+def cmd_simulate(args) -> int:
+    from mmg.trajectory import save_netcdf
+
+    ship = _ship(args)
+    traj = _simulate_one(ship, args, _manoeuvre(args))
     report = {"ship": ship.name, "coefficients": ship.coefficient_set, "manoeuvre": traj.attrs["manoeuvre"],
               "n_P_rps": float(traj.n_P.values[0, 0]), "rudder_rate_deg_s": float(traj.attrs["rudder_rate_deg_s"])}
     if args.manoeuvre in ("turning", "zigzag"):
         report["indices"] = indices_summary(traj)
         report["imo"] = imo_summary(traj)
     elif args.manoeuvre == "spiral":
-        from mmg.indices import spiral_indices
+        from reports.manoeuvre_plots import spiral_plot_data
 
-        sp = spiral_indices(traj).isel(sample=0)
-        report["indices"] = {"rudder_deg": sp.rudder_deg.values.tolist(), "steady_r_prime": sp.steady_r_prime.values.tolist()}
+        sp = spiral_plot_data(traj)
+        report["indices"] = {
+            **{f"{branch}_{k}": [float(v) for v in sp[branch][k]] for branch in ("descending", "ascending")
+               for k in ("rudder_deg", "r_prime")},
+            "loop_width_deg": _finite(sp["loop_width_deg"]), "verdict": sp["verdict"]}
     elif args.manoeuvre == "pullout":
-        from mmg.indices import pullout_indices
+        from mmg.manoeuvres import pull_out
+        from reports.manoeuvre_plots import pullout_plot_data
 
-        report["indices"] = {k: _finite(float(v)) for k, v in pullout_indices(traj).isel(sample=0).data_vars.items()}
+        # the pull-out's verdict needs both sides: the other side is run too
+        side = "starboard" if args.rudder > 0 else "port"
+        other = _simulate_one(ship, args, pull_out(-args.rudder, args.until_heading, args.lengths_after))
+        runs = {side: traj, ("port" if side == "starboard" else "starboard"): other}
+        data = pullout_plot_data(runs)
+        report["indices"] = {
+            **{f"{k}_{s}": _finite(data[s][k]) for s in ("starboard", "port")
+               for k in ("residual_r_deg_s", "residual_r_prime")},
+            "verdict": data["verdict"]}
     new = args.out is not None and not Path(args.out).exists()
     try:
         if args.out:
             save_netcdf(traj, args.out)
         if args.plot:
-            from reports.figures import plot_trajectory
+            from reports import manoeuvre_plots as plots
 
-            plot_trajectory(traj, args.plot)
+            if args.manoeuvre == "zigzag":
+                plots.plot_zigzag(traj, args.plot)
+            elif args.manoeuvre == "spiral":
+                plots.plot_spiral(traj, args.plot)
+            elif args.manoeuvre == "pullout":
+                plots.plot_pullout(runs, args.plot)
+            else:
+                plots.plot_turning(traj, args.plot)
     except Exception:
         if new:  # the command failed: leave no output of it
             Path(args.out).unlink(missing_ok=True)
@@ -273,7 +322,7 @@ def _emit(report: dict, as_json: bool) -> None:
     if "imo" in report:
         rows = [(c["criterion"], f"{c['value']:.3f} {c['unit']} (limit {c['limit']:.3f}) {'PASS' if c['passed'] else 'FAIL'}"
                  if c["passed"] is not None else c["note"]) for c in report["imo"]["criteria"]]
-        _print_table("IMO MSC.137(76)", rows)
+        _print_table("IMO MSC.137(76)", rows + [("verdict", report["imo"]["verdict"])])
 
 
 def cmd_indices(args) -> int:
@@ -389,7 +438,7 @@ def _uq_manoeuvre(args):
 
     if args.manoeuvre == "turning":
         return Turning(args.rudder, until_heading_deg=args.until_heading)
-    return ZigZag(args.angle, args.heading, first=args.first, overshoots=args.overshoots)
+    return ZigZag(abs(args.angle), args.heading, first=_first_side(args), overshoots=args.overshoots)
 
 
 def _uq_inputs(args):
@@ -513,40 +562,77 @@ def cmd_calibrate(args) -> int:
     return 0
 
 
+class DefaultsHelpFormatter(argparse.HelpFormatter):
+    """Every option's help line ends with its default, unless the line already says it (or there is none)."""
+
+    def _get_help_string(self, action):
+        text = action.help or ""
+        if "default" in text or action.default in (None, False, argparse.SUPPRESS) or action.required:
+            return text
+        if action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
+            return text + " (default: %(default)s)"
+        return text
+
+
+def _with_defaults_in_help(parser: argparse.ArgumentParser) -> None:
+    """Give ``parser`` and every subcommand's parser the :class:`DefaultsHelpFormatter`."""
+    parser.formatter_class = DefaultsHelpFormatter
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                _with_defaults_in_help(sub)
+
+
+def _ship_help() -> str:
+    import mmg
+
+    return f"ship name ({', '.join(mmg.available_ships())}) or a ship .toml file"
+
+
+def _coefficients_help(what: str = "coefficient set") -> str:
+    import mmg
+
+    return f"{what} ({', '.join(mmg.available_coefficient_sets())}) or a .toml file (default: the ship's)"
+
+
 def _add_uq_options(p, default_n: int):
     p.add_argument("--ship", default=None,
-                   help="ship (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
-    p.add_argument("--coefficients", default=None, help="nominal coefficient set (default: the ship's)")
-    p.add_argument("--manoeuvre", choices=("turning", "zigzag"), default="turning")
+                   help=_ship_help() + " (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
+    p.add_argument("--coefficients", default=None, help=_coefficients_help("nominal coefficient set"))
+    p.add_argument("--manoeuvre", choices=("turning", "zigzag"), default="turning", help="manoeuvre whose indices are studied")
     p.add_argument("--rudder", type=float, default=35.0, help="turning: rudder angle [deg]")
     p.add_argument("--until-heading", type=float, default=360.0, help="turning: heading change [deg] to run to")
-    p.add_argument("--angle", type=float, default=20.0, help="zig-zag: rudder angle a [deg]")
-    p.add_argument("--heading", type=float, default=None, help="zig-zag: heading change b [deg] (default a)")
-    p.add_argument("--first", choices=("starboard", "port"), default="starboard")
-    p.add_argument("--overshoots", type=int, default=3)
+    p.add_argument("--angle", type=float, default=20.0, help="zig-zag: rudder angle a [deg]; negative: first rudder to port")
+    p.add_argument("--heading", type=float, default=None, help="zig-zag: heading change b [deg] (default: a)")
+    p.add_argument("--first", choices=("starboard", "port"), default=None,
+                   help="zig-zag: side of the first rudder (default: starboard, or port for a negative --angle)")
+    p.add_argument("--overshoots", type=int, default=3, help="zig-zag: overshoots to complete")
     p.add_argument("--from", dest="from_file", type=Path, default=None,
                    help="coefficients TOML with uncertainty (covariance, ensemble or std), e.g. from mmguq identify")
     p.add_argument("--spread", default=None, help="spread around the nominal: 10%% or 'hull-Y=5%%,rudder=10%%'")
-    p.add_argument("--distribution", choices=("uniform", "normal"), default="uniform")
+    p.add_argument("--distribution", choices=("uniform", "normal"), default="uniform", help="distribution of --spread")
     p.add_argument("--parameters", default=None, help="comma-separated names or groups that vary (default: all)")
-    p.add_argument("--n", type=int, default=default_n)
-    p.add_argument("--seed", type=int, default=1)
+    p.add_argument("--n", type=int, default=default_n, help=("base points N (N (D + 2) runs)" if default_n == 1024
+                                                            else "samples"))
+    p.add_argument("--seed", type=int, default=1, help="seed of the sampling")
     p.add_argument("--out", type=Path, required=True, help="result NetCDF file")
-    p.add_argument("--chunk-size", type=int, default=2048)
+    p.add_argument("--chunk-size", type=int, default=2048, help="samples per chunk (bounds the memory; a rerun resumes by chunk)")
     p.add_argument("--workers", type=int, default=None, help="local processes (default: all cores)")
     p.add_argument("--scheduler", default=None, help="Dask scheduler address (tcp://host:8786)")
     p.add_argument("--workdir", type=Path, default=None, help="folder of finished chunks (default: OUT.parts); a rerun resumes")
-    p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--no-progress", action="store_true", help="no progress line on stderr")
 
 
 def _add_ship_options(p):
-    p.add_argument("--ship", default=None, help="ship name (kvlcc2-l3, kvlcc2-l7, kvlcc2-full) or a ship .toml "
-                   "(default: the one the --coefficients file records, else kvlcc2-l7)")
-    p.add_argument("--coefficients", default=None, help="coefficient set (yasukawa2015, paper-cfd) or a .toml file")
+    p.add_argument("--ship", default=None,
+                   help=_ship_help() + " (default: the one the --coefficients file records, else kvlcc2-l7)")
+    p.add_argument("--coefficients", default=None, help=_coefficients_help())
     p.add_argument("--rps", type=float, default=None, help="propeller revolutions [1/s] (default: self-propulsion at U0)")
     p.add_argument("--rudder-rate", type=float, default=None, help="rudder rate [deg/s] at this scale (default: 2.34 deg/s full scale, Froude-scaled)")
     p.add_argument("--out", type=Path, default=None, help="write the trajectory to this NetCDF file")
-    p.add_argument("--plot", type=Path, default=None, help="write a trajectory figure (PNG or SVG)")
+    p.add_argument("--plot", type=Path, default=None,
+                   help="write the manoeuvre's standard figure (PNG or SVG): zig-zag heading and rudder with the "
+                        "overshoots, spiral r' against delta, pull-out r against time (both sides), turning track")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
 
 
@@ -563,10 +649,12 @@ def build_parser() -> argparse.ArgumentParser:
     po = msub.add_parser("pullout", help="pull-out: steady turn, then rudder amidships")
     po.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg] of the turn")
     po.add_argument("--until-heading", type=float, default=360.0, help="heading change [deg] at which the rudder returns")
+    po.add_argument("--lengths-after", type=float, default=40.0, help="ship lengths run after the rudder returns")
     z = msub.add_parser("zigzag", help="zig-zag a/b")
-    z.add_argument("--angle", type=float, default=20.0, help="rudder angle a [deg]")
+    z.add_argument("--angle", type=float, default=20.0, help="rudder angle a [deg]; negative: first rudder to port")
     z.add_argument("--heading", type=float, default=None, help="heading change b [deg] (default: a)")
-    z.add_argument("--first", choices=("starboard", "port"), default="starboard", help="side of the first rudder")
+    z.add_argument("--first", choices=("starboard", "port"), default=None,
+                   help="side of the first rudder (default: starboard, or port for a negative --angle)")
     z.add_argument("--overshoots", type=int, default=3, help="overshoots to complete")
     s = msub.add_parser("spiral", help="direct spiral, rudder stepped down and back up")
     s.add_argument("--max-rudder", type=float, default=20.0, help="largest rudder angle [deg]")
@@ -579,13 +667,13 @@ def build_parser() -> argparse.ArgumentParser:
     csub = cap.add_subparsers(dest="source", required=True)
     v = csub.add_parser("virtual", help="virtual towing tank with the paper's test plan")
     v.add_argument("--ship", default=None,
-                   help="ship (default: the one the --coefficients file records, else kvlcc2-l7)")
-    v.add_argument("--coefficients", default=None, help="truth coefficient set (default: the ship's)")
+                   help=_ship_help() + " (default: the one the --coefficients file records, else kvlcc2-l7)")
+    v.add_argument("--coefficients", default=None, help=_coefficients_help("truth coefficient set"))
     v.add_argument("--noise", default="0", help="relative noise per channel, e.g. 0.02 or 2%%")
     v.add_argument("--noise-abs", default="0", help="absolute noise per channel (Prime II units)")
     v.add_argument("--discrepancy", type=float, default=0.0, help="amplitude of model-form terms outside the MMG polynomials")
     v.add_argument("--negative", choices=("mirrored", "computed"), default=None, help="add negative angles")
-    v.add_argument("--seed", type=int, default=1)
+    v.add_argument("--seed", type=int, default=1, help="seed of the measurement noise")
     v.add_argument("--plan", default=None,
                    help="test plan: a named plan (paper, paper-positive) or a plan CSV (e.g. from mmguq design)")
     v.add_argument("--out", type=Path, required=True, help="output file (.csv or .nc)")
@@ -615,9 +703,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     so = sub.add_parser("sobol", help="Sobol sensitivity of a manoeuvre's indices (SALib)")
     _add_uq_options(so, 1024)
-    so.add_argument("--second-order", action="store_true")
+    so.add_argument("--second-order", action="store_true", help="also the second-order indices")
     so.add_argument("--no-groups", action="store_true", help="skip the group indices")
-    so.add_argument("--max-failed", type=float, default=0.01, help="largest share of diverged runs accepted")
+    so.add_argument("--max-failed", type=float, default=MAX_FAILED, help="largest share of diverged runs accepted")
     so.set_defaults(func=cmd_sobol)
     mc = sub.add_parser("montecarlo", help="Monte Carlo propagation of coefficient uncertainty")
     _add_uq_options(mc, 4096)
@@ -657,19 +745,20 @@ def build_parser() -> argparse.ArgumentParser:
                      help="indices: factor on the prior's standard deviations (default: the cross-validated 2)")
     cal.add_argument("--parameters", default=None,
                      help="replay: coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
-    cal.add_argument("--ship", default="kvlcc2-l7")
+    cal.add_argument("--ship", default="kvlcc2-l7", help=_ship_help())
     cal.add_argument("--prior-std", type=float, default=None,
                      help="replay: relative prior standard deviation (default 0.1)")
     cal.add_argument("--samples", type=int, default=200, help="posterior samples for the prediction bands")
-    cal.add_argument("--seed", type=int, default=1)
+    cal.add_argument("--seed", type=int, default=1, help="seed of the posterior samples")
     cal.add_argument("--out", type=Path, default=None, help="calibrated coefficient set (.toml)")
-    cal.add_argument("--json", action="store_true")
+    cal.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     cal.set_defaults(func=cmd_calibrate)
 
     ind = sub.add_parser("indices", help="indices and IMO verdict of a measured run (MARIN .dat or CSV)")
     ind.add_argument("file", help="a run file (MARIN .dat or CSV) or a MARIN run name (tc_35, zz_-20, ...)")
-    ind.add_argument("--json", action="store_true")
+    ind.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     ind.set_defaults(func=cmd_indices)
+    _with_defaults_in_help(parser)
     return parser
 
 

@@ -22,7 +22,7 @@ def add_identify_parser(subparsers) -> argparse.ArgumentParser:
     """Add ``identify`` to an argparse subparsers object; its handler is ``args.func``."""
     p = subparsers.add_parser("identify", help="identify MMG coefficients from captive tests (least squares, SVM, ANN)")
     p.add_argument("data", help="captive data: a .csv or .nc captive file, or 'hmri' for the HMRI KVLCC2 tests")
-    p.add_argument("--method", choices=("lsq", "svm", "ann"), default="lsq")
+    p.add_argument("--method", choices=("lsq", "svm", "ann"), default="lsq", help="identifier: least squares, SVM or ANN")
     p.add_argument("--model", choices=("mmg", "abkowitz"), default="mmg",
                    help="identify the MMG coefficients, or the Abkowitz whole-ship terms (paper Eqs. 9-11)")
     p.add_argument("--asymmetry", action="store_true",

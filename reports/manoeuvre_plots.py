@@ -1,0 +1,267 @@
+"""The command line's ``--plot`` figures, drawn the way ITTC 7.5-04-02-01 and Fossen's MSS draw each manoeuvre.
+
+Each figure has a ``*_plot_data`` function that computes what is drawn from the runs (tests check
+these, not pixels) and a drawer:
+
+- zig-zag: heading change and rudder angle on one time axis, the +-b lines, the overshoots marked
+  and labelled;
+- direct spiral: steady r' against the rudder angle, the descending and the ascending branch, the
+  loop width where there is one, and a stability verdict;
+- pull-out: yaw rate against time after the rudder returns amidships, both sides, with the
+  residual yaw rate [deg/s] and a verdict;
+- turning: the track (with a measured run clipped at the end of the simulated turn) and the heading.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from reports.figures import approach_frame, pyplot, save_figure
+
+SPIRAL_STABLE_LOOP_DEG = 0.1
+"""A spiral whose branches cross zero within this rudder angle of each other is called stable."""
+PULLOUT_STABLE_R_PRIME = 0.01
+"""A pull-out whose residual |r'| = |r| Lpp / U is below this on both sides is called stable."""
+SETTLED_FRACTION = 0.05
+"""A residual yaw rate counts as settled where the mean over the run's last tenth differs from the tenth
+before by at most this fraction of it."""
+
+
+# --- zig-zag -------------------------------------------------------------------------------------
+
+
+def zigzag_plot_data(traj, sample: int = 0) -> dict:
+    """Time since execute [s], heading change from the heading at execute [deg], rudder [deg], b [deg], and
+    per overshoot ``k``: the time of the heading extreme [s], the heading change there [deg] and the overshoot [deg]."""
+    from mmg.indices import execute_time, zigzag_indices
+
+    idx = zigzag_indices(traj).isel(sample=sample)
+    frame = approach_frame(traj, sample)
+    t0 = float(execute_time(traj)[sample])
+    time = np.asarray(traj["time"].values, dtype=float)
+    delta = np.degrees(np.asarray(traj["delta"].isel(sample=sample).values, dtype=float))[time >= t0]
+    b = float(idx.attrs["heading_angle_deg"])
+    first = float(idx["first_turn_direction"])
+    overshoots = []
+    for k, (angle, at) in enumerate(zip(idx["overshoot_deg"].values, idx["overshoot_time_s"].values)):
+        if not (math.isfinite(angle) and math.isfinite(at)):
+            continue
+        side = first * (-1) ** k
+        overshoots.append({"k": k + 1, "time_s": float(at), "heading_deg": side * (b + float(angle)),
+                           "overshoot_deg": float(angle)})
+    return {"time_s": frame["time_s"], "heading_deg": frame["psi_deg"], "rudder_deg": delta, "b_deg": b,
+            "a_deg": float(idx.attrs.get("rudder_angle_deg", math.nan)), "overshoots": overshoots}
+
+
+def plot_zigzag(traj, path, sample: int = 0) -> dict:
+    data = zigzag_plot_data(traj, sample)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(10, 4.8))
+    ax.plot(data["time_s"], data["heading_deg"], color="C0", lw=1.4, label="heading change psi")
+    ax.plot(data["time_s"], data["rudder_deg"], color="C1", lw=1.1, ls="--", label="rudder angle delta")
+    b = data["b_deg"]
+    for sign in (1, -1):
+        ax.axhline(sign * b, color="0.4", lw=0.8, ls=":", label=f"±b = ±{b:g} deg" if sign > 0 else None)
+    for o in data["overshoots"]:
+        ax.plot(o["time_s"], o["heading_deg"], "v" if o["heading_deg"] > 0 else "^", color="C3", ms=6)
+        ax.annotate(f"overshoot {o['k']}: {o['overshoot_deg']:.2f} deg", (o["time_s"], o["heading_deg"]),
+                    textcoords="offset points", xytext=(6, 6 if o["heading_deg"] > 0 else -14), fontsize=8, color="C3")
+    top = max([abs(o["heading_deg"]) for o in data["overshoots"]] + [b, float(np.nanmax(np.abs(data["rudder_deg"])))])
+    ax.set_ylim(-1.35 * top, 1.35 * top)
+    ax.axhline(0, color="k", lw=0.5)
+    ax.set_xlabel("time since execute [s]")
+    ax.set_ylabel("heading change, rudder angle [deg] (> 0: starboard)")
+    ax.set_title(f"{traj.attrs.get('ship', '')} {data['a_deg']:g}/{b:g} zig-zag, first rudder to "
+                 f"{traj.attrs.get('first_rudder', '')}")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.13), ncol=3, frameon=False)
+    save_figure(fig, path)
+    return data
+
+
+# --- direct spiral ------------------------------------------------------------------------------
+
+
+def spiral_verdict(loop_width_deg: float) -> str:
+    if not math.isfinite(loop_width_deg):
+        return "not assessed (r' does not change sign on both branches)"
+    if loop_width_deg < SPIRAL_STABLE_LOOP_DEG:
+        return f"stable (no hysteresis loop: loop width {loop_width_deg:.2f} deg < {SPIRAL_STABLE_LOOP_DEG:g} deg)"
+    return f"directionally unstable: hysteresis loop width {loop_width_deg:.2f} deg"
+
+
+def spiral_plot_data(traj, sample: int = 0) -> dict:
+    """Steady r' per rudder step (:func:`mmg.spiral_indices`) split into the descending branch (from the
+    first step to the most negative rudder) and the ascending branch (from there back up), with the rudder
+    angle at which each branch changes sign, the loop width between them [deg] and the verdict."""
+    from mmg.indices import spiral_indices
+
+    sp = spiral_indices(traj).isel(sample=sample)
+    rudder = np.asarray(sp["rudder_deg"].values, dtype=float)
+    r = np.asarray(sp["steady_r_prime"].values, dtype=float)
+    turn = int(np.argmin(rudder))
+    branches = {"descending": (rudder[:turn + 1], r[:turn + 1]), "ascending": (rudder[turn:], r[turn:])}
+    zero = {}
+    for name, (a, s) in branches.items():
+        flips = np.flatnonzero(np.diff(np.sign(s)) != 0)
+        if flips.size == 0:
+            zero[name] = math.nan
+            continue
+        k = int(flips[0])
+        zero[name] = float(a[k] + (a[k + 1] - a[k]) * s[k] / (s[k] - s[k + 1]))
+    width = abs(zero["ascending"] - zero["descending"])
+    return {"descending": {"rudder_deg": branches["descending"][0], "r_prime": branches["descending"][1]},
+            "ascending": {"rudder_deg": branches["ascending"][0], "r_prime": branches["ascending"][1]},
+            "zero_crossing_deg": zero, "loop_width_deg": width, "verdict": spiral_verdict(width)}
+
+
+def plot_spiral(traj, path, sample: int = 0) -> dict:
+    data = spiral_plot_data(traj, sample)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(7.5, 5.5))
+    for name, color, marker in (("descending", "C0", "v"), ("ascending", "C1", "^")):
+        b = data[name]
+        ax.plot(b["rudder_deg"], b["r_prime"], color=color, marker=marker, lw=1.2, ms=5,
+                label=f"{name} rudder steps")
+    zero = data["zero_crossing_deg"]
+    if math.isfinite(data["loop_width_deg"]) and data["loop_width_deg"] >= SPIRAL_STABLE_LOOP_DEG:
+        lo, hi = sorted((zero["descending"], zero["ascending"]))
+        ax.axvspan(lo, hi, color="C3", alpha=0.15, lw=0, label=f"loop width {data['loop_width_deg']:.2f} deg")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.axvline(0, color="k", lw=0.6)
+    ax.set_xlabel("rudder angle delta [deg] (> 0: starboard)")
+    ax.set_ylabel("steady yaw rate r' = r Lpp / U [-]")
+    ax.set_title(f"{traj.attrs.get('ship', '')} direct spiral: {data['verdict']}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper left")
+    save_figure(fig, path)
+    return data
+
+
+# --- pull-out -----------------------------------------------------------------------------------
+
+
+def _release(traj, sample: int) -> float:
+    """Time [s] at which the rudder is back amidships after the turn."""
+    time = np.asarray(traj["time"].values, dtype=float)
+    delta = np.abs(np.asarray(traj["delta"].isel(sample=sample).values, dtype=float))
+    held = np.flatnonzero(delta >= 0.999 * np.nanmax(delta))
+    back = np.flatnonzero((delta < 1e-9) & (np.arange(time.size) > (held[0] if held.size else 0)))
+    return float(time[back[0]]) if back.size else math.nan
+
+
+def pullout_verdict(residual_r_prime: dict[str, float], settled: dict[str, bool] | None = None) -> str:
+    """Stable where the yaw rate decays to zero from both sides (ITTC 7.5-04-02-01); unstable where a residual
+    rate of the turn's own sign remains on both; a side whose yaw rate is still changing at the end is not settled."""
+    values = {k: v for k, v in residual_r_prime.items() if math.isfinite(v)}
+    settled = settled or {k: True for k in values}
+    if len(values) < 2:
+        return "not assessed (needs a pull-out to each side)"
+    if all(abs(v) < PULLOUT_STABLE_R_PRIME for v in values.values()):
+        return f"stable: the yaw rate decays to zero on both sides (|r'| < {PULLOUT_STABLE_R_PRIME:g})"
+    open_ = [k for k in values if not settled.get(k, True) and abs(values[k]) >= PULLOUT_STABLE_R_PRIME]
+    if open_:
+        return (f"not settled: the yaw rate after the turn to {' and '.join(open_)} is still decaying at the end "
+                "of the run (run longer: --lengths-after)")
+    if values["starboard"] >= PULLOUT_STABLE_R_PRIME and values["port"] <= -PULLOUT_STABLE_R_PRIME:
+        return "directionally unstable: a residual yaw rate remains on both sides"
+    return "directionally unstable: a residual yaw rate remains on one side (the other decays to zero)"
+
+
+def pullout_plot_data(runs: dict) -> dict:
+    """``runs``: side (``starboard``, ``port``) -> pull-out trajectory. Per side: time since the rudder is back
+    amidships [s], the yaw rate [deg/s] from then, the residual yaw rate (mean over the run's last tenth, the
+    window of :func:`mmg.pullout_indices`) in deg/s and as r', whether it has settled (:data:`SETTLED_FRACTION`);
+    then the verdict over both sides."""
+    from mmg.indices import pullout_indices
+
+    out, residual_prime, settled = {}, {}, {}
+    for side, traj in runs.items():
+        time = np.asarray(traj["time"].values, dtype=float)
+        t_back = _release(traj, 0)
+        keep = time >= t_back
+        r_deg = np.degrees(np.asarray(traj["r"].isel(sample=0).values, dtype=float))
+        span = time[-1] - time[0]
+        tail = time >= time[-1] - 0.1 * span
+        before = (time >= time[-1] - 0.2 * span) & ~tail
+        idx = pullout_indices(traj).isel(sample=0)
+        rp = float(idx["residual_r_prime"])
+        residual_prime[side] = rp
+        change = abs(float(np.mean(r_deg[tail]) - np.mean(r_deg[before])))
+        settled[side] = change <= SETTLED_FRACTION * abs(float(np.mean(r_deg[tail])))
+        out[side] = {"time_s": time[keep] - t_back, "r_deg_s": r_deg[keep], "release_time_s": t_back,
+                     "residual_r_prime": rp,
+                     "residual_r_deg_s": float(np.mean(r_deg[tail])), "settled": settled[side]}
+    out["verdict"] = pullout_verdict(residual_prime, settled)
+    return out
+
+
+def plot_pullout(runs: dict, path) -> dict:
+    data = pullout_plot_data(runs)
+    plt = pyplot()
+    fig, ax = plt.subplots(figsize=(9, 4.8))
+    for side, color in (("starboard", "C0"), ("port", "C1")):
+        if side not in runs:
+            continue
+        d = data[side]
+        ax.plot(d["time_s"], d["r_deg_s"], color=color, lw=1.3,
+                label=f"from a turn to {side}: residual {d['residual_r_deg_s']:+.3f} deg/s (r' {d['residual_r_prime']:+.3f})")
+        ax.axhline(d["residual_r_deg_s"], color=color, lw=0.8, ls=":")
+    ax.axhline(0, color="k", lw=0.6)
+    ax.set_xlabel("time since the rudder is back amidships [s]")
+    ax.set_ylabel("yaw rate r [deg/s] (> 0: to starboard)")
+    ship = next(iter(runs.values())).attrs.get("ship", "")
+    ax.set_title(f"{ship} pull-out: {data['verdict']}", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8, loc="upper right")
+    save_figure(fig, path)
+    return data
+
+
+# --- turning ------------------------------------------------------------------------------------
+
+
+def clip_to_turn(run: dict, heading_deg: float) -> dict:
+    """A run in its approach frame (:func:`reports.figures.approach_frame`) cut where its heading change first
+    reaches ``heading_deg`` (the end of the simulated turn): a measured run's pull-out tail is left out."""
+    reached = np.flatnonzero(np.abs(run["psi_deg"]) >= heading_deg)
+    stop = int(reached[0]) + 1 if reached.size else len(run["psi_deg"])
+    return {k: v[:stop] for k, v in run.items()}
+
+
+def turning_plot_data(traj, measured=None, sample: int = 0) -> dict:
+    """The simulated run in its approach frame and, where given, the measured one clipped at the simulated
+    turn's final heading change."""
+    sim = approach_frame(traj, sample)
+    data = {"simulated": sim, "measured": None}
+    if measured is not None:
+        end = float(np.nanmax(np.abs(sim["psi_deg"])))
+        data["measured"] = clip_to_turn(approach_frame(measured), end)
+    return data
+
+
+def plot_turning(traj, path, measured=None, sample: int = 0) -> dict:
+    data = turning_plot_data(traj, measured, sample)
+    plt = pyplot()
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.8))
+    sim, m = data["simulated"], data["measured"]
+    ax1.plot(sim["y_lpp"], sim["x_lpp"], color="C0", lw=1.3, label="simulated")
+    ax2.plot(sim["time_s"], sim["psi_deg"], color="C0", lw=1.3, label="simulated")
+    if m is not None:
+        ax1.plot(m["y_lpp"], m["x_lpp"], "k--", lw=1.2, label="measured (to the same heading change)")
+        ax2.plot(m["time_s"], m["psi_deg"], "k--", lw=1.2, label="measured")
+    ax1.set_xlabel("y / Lpp (across the approach course, to starboard) [-]")
+    ax1.set_ylabel("x / Lpp (along the approach course) [-]")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.grid(True, alpha=0.3)
+    ax1.legend(fontsize=8)
+    ax2.set_xlabel("time since execute [s]")
+    ax2.set_ylabel("heading change [deg]")
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle(f"{traj.attrs.get('ship', '')} turning circle, rudder {traj.attrs.get('rudder_angle_deg', '')} deg "
+                 f"to {traj.attrs.get('first_rudder', '')}")
+    fig.tight_layout()
+    save_figure(fig, path)
+    return data
