@@ -14,7 +14,8 @@ import numpy as np
 
 
 MAX_FAILED = 0.01
-"""Largest share of failed (diverged) runs a campaign accepts, here and in ``mmguq report``."""
+"""Largest share of failed (diverged) runs a Sobol campaign accepts: ``uq.sobol.DEFAULT_MAX_FAILED``, the
+number ``mmguq report`` uses too (kept as a literal so that building the parser imports no SALib)."""
 
 
 class UsageError(Exception):
@@ -455,8 +456,9 @@ def _uq_inputs(args):
 
 @contextmanager
 def _campaign_folder(args, workdir: Path):
-    """On a failure (not an interruption, which a rerun resumes), remove the default OUT.parts folder this
-    run made: its chunks came from inputs that failed and no rerun will resume them."""
+    """The default OUT.parts folder goes when the command ends: after success (its chunks are in OUT), and on a
+    failure (not an interruption, which a rerun resumes) if this run made it: its chunks came from inputs that
+    failed and no rerun will resume them. A --workdir the user named stays."""
     made = args.workdir is None and not workdir.exists()
     try:
         yield
@@ -464,6 +466,12 @@ def _campaign_folder(args, workdir: Path):
         if made:
             shutil.rmtree(workdir, ignore_errors=True)
         raise
+    if args.workdir is None and workdir.is_dir():
+        shutil.rmtree(workdir, ignore_errors=True)
+
+
+SMALL_SOBOL_N = 512
+"""Below this many base points the command line warns that the Sobol indices are rough."""
 
 
 def cmd_sobol(args) -> int:
@@ -476,11 +484,15 @@ def cmd_sobol(args) -> int:
                        progress=not args.no_progress, groups=not args.no_groups, max_failed=args.max_failed,
                        workers=args.workers)
         save(ds, args.out)
-    ranked = ds["ST"].to_pandas()
-    print(f"wrote {args.out}; total-order indices (largest first):")
+    ranked, conf = ds["ST"].to_pandas(), ds["ST_conf"].to_pandas()
+    print(f"wrote {args.out}; total-order indices S_T ± 95 % bootstrap interval (largest first):")
     for output in ranked.index:
         top = ranked.loc[output].sort_values(ascending=False).head(3)
-        print(f"  {output}: " + ", ".join(f"{k} {v:.2f}" for k, v in top.items()))
+        print(f"  {output}: " + ", ".join(f"{k} {v:.2f} ± {conf.loc[output, k]:.2f}" for k, v in top.items()))
+    widest = float(np.nanmax(conf.to_numpy())) if conf.size else float("nan")
+    if args.n < SMALL_SOBOL_N:
+        print(f"mmguq: warning: N = {args.n} base points is small: the intervals reach ±{widest:.2f}, so close "
+              f"indices do not rank reliably; use --n {SMALL_SOBOL_N} or more for conclusions", file=sys.stderr)
     return 0
 
 
@@ -705,7 +717,8 @@ def build_parser() -> argparse.ArgumentParser:
     _add_uq_options(so, 1024)
     so.add_argument("--second-order", action="store_true", help="also the second-order indices")
     so.add_argument("--no-groups", action="store_true", help="skip the group indices")
-    so.add_argument("--max-failed", type=float, default=MAX_FAILED, help="largest share of diverged runs accepted")
+    so.add_argument("--max-failed", type=float, default=MAX_FAILED,
+                    help="largest share of diverged runs accepted (as in mmguq report)")
     so.set_defaults(func=cmd_sobol)
     mc = sub.add_parser("montecarlo", help="Monte Carlo propagation of coefficient uncertainty")
     _add_uq_options(mc, 4096)

@@ -115,7 +115,7 @@ class ReportConfig:
     tune_svm: bool = True
     ann: dict = field(default_factory=dict)
     chunk_size: int = 2048
-    max_failed: float = 0.02
+    max_failed: float = 0.01  # uq.sobol.DEFAULT_MAX_FAILED, as on the command line
     top_k: int = 5
     holdout_samples: int = 100
 
@@ -131,7 +131,7 @@ class ReportConfig:
             budget="quick", seed=seed, sobol_n=64, sobol_parameters=QUICK_PARAMETERS, sobol_times=20,
             posterior_sobol_n=32, posterior_manoeuvres=("turning_35",), mc_n=128, mc_times=60,
             svm={"C": 1.0, "epsilon": 0.005, "n_bootstrap": 8}, tune_svm=False,
-            ann={"n_members": 3, "max_epochs": 15, "grid_points": 11}, chunk_size=512, max_failed=0.05), **changes)
+            ann={"n_members": 3, "max_epochs": 15, "grid_points": 11}, chunk_size=512), **changes)
 
     def measurement(self) -> MeasurementModel:
         return MeasurementModel(relative=self.noise_relative, absolute=self.noise_absolute, discrepancy=self.discrepancy)

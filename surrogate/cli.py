@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import sys
+import time
 import warnings
 from pathlib import Path
 
@@ -89,16 +90,57 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(float(x)) else None
 
 
+PLAUSIBLE = {"x_H": (-0.5, 0.0)}
+"""Physically plausible ranges: x'_H is where the hull force the rudder induces acts, between the aft
+perpendicular (x' = -0.5) and midship (Y&Y 2015: -0.464 for KVLCC2)."""
+
+
+def plausibility_warnings(est, args, options: dict) -> list[str]:
+    """A warning per identified coefficient outside :data:`PLAUSIBLE`; for a rudder force read in rudder axes
+    (the HMRI default), how much of it the axis assumption accounts for (least squares in ship axes beside it)."""
+    out = []
+    for name, (low, high) in PLAUSIBLE.items():
+        if name not in est.coefficients_:
+            continue
+        value, prior = float(est.coefficients_[name]), float(est.prior_[name])
+        if low <= value <= high:
+            continue
+        text = (f"{name} = {value:.3f} is outside the physically plausible range [{low:g}, {high:g}] "
+                f"(prior {est.coefficient_set_}: {prior:.3f})")
+        if options.get("rudder_force") == "rudder_axes":
+            from surrogate.identify import identify
+
+            try:
+                other = identify(args.data, method="lsq", seed=args.seed, **{**options, "rudder_force": "ship_axes"})
+                alt = float(other.coefficients_[name])
+                text += (f"; with the rudder forces read in ship axes instead (least squares) it is {alt:.3f}: the "
+                         f"rudder-axis assumption accounts for {abs(value - alt):.3f} of the {abs(value - prior):.3f} "
+                         "difference to the prior")
+            except (ValueError, KeyError, RuntimeError) as exc:
+                text += f"; the ship-axis alternative could not be fitted ({exc})"
+        out.append(text)
+    return out
+
+
 def run_identify(args) -> int:
     """Handler of ``mmguq identify``: fit, print the identified values, write ``--out``."""
     from surrogate.files import write_coefficients
     from surrogate.identify import identify
 
+    options = _options(args)
+    work = {"lsq": "least squares through the regression sequence",
+            "svm": "SVR: C and epsilon by cross-validation, then the bootstrap refits (typically 10-20 s)",
+            "ann": "ANN ensemble: training each member, then least squares on its predictions (typically 10-20 s)"}
+    print(f"identifying {args.data} by {work[args.method]} ...", file=sys.stderr, flush=True)
+    start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        est = identify(args.data, method=args.method, seed=args.seed, **_options(args))
+        est = identify(args.data, method=args.method, seed=args.seed, **options)
+    print(f"identified in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     for w in caught:
         print(f"mmguq: warning: {w.message}", file=sys.stderr)
+    for line in plausibility_warnings(est, args, options):
+        print(f"mmguq: warning: {line}", file=sys.stderr)
     if args.out:
         write_coefficients(est, args.out, data_source=str(args.data))
     report = {

@@ -1,0 +1,56 @@
+"""What the command line prints and leaves behind: Sobol intervals and small-N warning, no chunk folder after
+success, one failed-run limit, identify's progress and plausibility warning."""
+
+import pytest
+
+from reports.cli import MAX_FAILED, main
+
+
+def test_one_failed_run_limit_everywhere():
+    from reports.main_job import ReportConfig
+    from uq.sobol import DEFAULT_MAX_FAILED
+
+    assert MAX_FAILED == DEFAULT_MAX_FAILED == ReportConfig.full().max_failed == ReportConfig.quick().max_failed == 0.01
+
+
+def test_sobol_prints_intervals_warns_at_small_n_and_cleans_up(capsys, tmp_path):
+    import xarray as xr
+
+    out = tmp_path / "sobol.nc"
+    code = main(["sobol", "--manoeuvre", "turning", "--spread", "10%", "--parameters", "Y_v,N_v,a_H", "--n", "16",
+                 "--no-groups", "--no-progress", "--workers", "1", "--out", str(out)])
+    text, err = capsys.readouterr()
+    assert code == 0 and out.exists()
+    assert not (tmp_path / "sobol.nc.parts").exists()
+    ds = xr.open_dataset(out)
+    st, conf = ds["ST"].sel(output="tactical_diameter_lpp"), ds["ST_conf"].sel(output="tactical_diameter_lpp")
+    top = str(st.to_pandas().idxmax())
+    line = next(x for x in text.splitlines() if x.strip().startswith("tactical_diameter_lpp:"))
+    assert f"{top} {float(st.sel(parameter=top)):.2f} ± {float(conf.sel(parameter=top)):.2f}" in line
+    assert "N = 16 base points is small" in err and "--n 512" in err
+    # a named --workdir is the user's: it stays
+    work = tmp_path / "chunks"
+    code = main(["sobol", "--manoeuvre", "turning", "--spread", "10%", "--parameters", "Y_v,N_v", "--n", "16",
+                 "--no-groups", "--no-progress", "--workers", "1", "--out", str(tmp_path / "s2.nc"), "--workdir", str(work)])
+    assert code == 0 and work.is_dir()
+
+
+def _have_hmri():
+    from mmg.hmri import hmri_dir
+
+    return (hmri_dir() / "Static_Drift_Test.csv").is_file()
+
+
+@pytest.mark.skipif(not _have_hmri(), reason="HMRI captive data not found (set MMGUQ_DATA)")
+def test_identify_hmri_reports_progress_and_an_implausible_x_H(capsys):
+    import json
+
+    code = main(["identify", "hmri", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0
+    assert err.startswith("identifying hmri by least squares") and "identified in" in err
+    x_h = json.loads(out)["coefficients"]["x_H"]["value"]
+    # x'_H behind the aft perpendicular (x' < -0.5) is flagged, with the ship-axis alternative beside it
+    assert x_h < -0.5
+    assert f"x_H = {x_h:.3f} is outside the physically plausible range [-0.5, 0]" in err
+    assert "rudder-axis assumption accounts for" in err
