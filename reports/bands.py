@@ -17,6 +17,7 @@ import pandas as pd
 import mmg
 from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
+from reports.manoeuvre_plots import clip_to_turn
 from reports.markdown import fixed, image, table, write_csv, write_text
 
 NAME = "bands"
@@ -24,6 +25,9 @@ RUN = "tc_-35"
 OUTPUTS = ("advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp")
 COLORS = {"lsq": "C0", "svm": "C1", "ann": "C2"}
 TRACKS_SHOWN = 200
+MIN_MEMBERS_95 = 40
+"""An ensemble (SVM bootstrap refits, ANN members) needs this many distinct members for a 95 % interval (one
+member beyond each 2.5 % tail); with fewer, the members themselves and their range are shown."""
 
 
 def _percentile_columns(ds) -> list[str]:
@@ -80,17 +84,18 @@ def interval_table(results) -> pd.DataFrame:
                    "n_failed": int(ds.attrs["n_failed"]), "distinct_members": _distinct(results, method),
                    "marin": np.nan if measured is None else float(measured[o]),
                    "truth": float(nominal.loc["truth", o]) if "truth" in nominal.index else np.nan}
+            members = row["distinct_members"]
+            row["interval_95_supported"] = members is None or members >= MIN_MEMBERS_95
+            values = ds[o].values[np.isfinite(ds[o].values)] if o in ds else np.array([])
+            row["members_low"] = float(values.min()) if values.size and members is not None else np.nan
+            row["members_high"] = float(values.max()) if values.size and members is not None else np.nan
+            # what the report quotes: the 95 % interval, or the members' range where they are too few for one
+            low, high = (low, high) if row["interval_95_supported"] else (row["members_low"], row["members_high"])
+            row["shown_low"], row["shown_high"] = low, high
             row["marin_inside"] = bool(low <= row["marin"] <= high) if np.isfinite(row["marin"]) else None
             row["truth_inside"] = bool(low <= row["truth"] <= high) if np.isfinite(row["truth"]) else None
             rows.append(row)
     return pd.DataFrame(rows)
-
-
-def first_turn(run: dict, heading_deg: float = 360.0) -> dict:
-    """A measured run cut where its heading change first reaches ``heading_deg`` (the simulated turns stop there)."""
-    reached = np.flatnonzero(np.abs(run["psi_deg"]) >= heading_deg)
-    stop = int(reached[0]) + 1 if reached.size else len(run["psi_deg"])
-    return {k: v[:stop] for k, v in run.items()}
 
 
 def _distinct(results, method: str) -> int | None:
@@ -100,21 +105,30 @@ def _distinct(results, method: str) -> int | None:
     return int(space.members.shape[0])
 
 
-def _track_figure(results, path: Path, marin) -> None:
+def _interval_label(row) -> str:
+    """'95 % [a, b]' or 'range of the N members [a, b]' for a row of :func:`interval_table`."""
+    if row["interval_95_supported"]:
+        return f"95 % [{row['shown_low']:.2f}, {row['shown_high']:.2f}]"
+    return f"range of the {int(row['distinct_members'])} members [{row['shown_low']:.2f}, {row['shown_high']:.2f}]"
+
+
+def _track_figure(results, path: Path, marin, intervals: pd.DataFrame) -> None:
     plt = pyplot()
     methods = list(results.mc_turning)
-    fig, axes = plt.subplots(1, len(methods), figsize=(4.6 * len(methods), 4.8), squeeze=False)
+    fig, axes = plt.subplots(1, len(methods), figsize=(4.6 * len(methods), 5.4), squeeze=False)
     L = results.ship.particulars.Lpp
     nominal = results.nominal["turning_35"]
     for ax, method in zip(axes.flat, methods):
         ds = results.mc_turning[method]
+        row = intervals[(intervals.method == method) & (intervals.output == "tactical_diameter_lpp")].iloc[0]
         td = ds["tactical_diameter_lpp"].values
-        low, high = float(ds["interval_95_low"].sel(output="tactical_diameter_lpp")), float(ds["interval_95_high"].sel(output="tactical_diameter_lpp"))
+        low, high = row["shown_low"], row["shown_high"]
         inside = np.flatnonzero((td >= low) & (td <= high))[:TRACKS_SHOWN]
         x, y = ds["x_m"].values / L, ds["y_m"].values / L
         for i in inside:
             ax.plot(y[i], x[i], color=COLORS.get(method, "C0"), lw=0.5, alpha=0.12)
-        ax.plot([], [], color=COLORS.get(method, "C0"), lw=2, alpha=0.4, label=f"samples inside the 95 % TD interval ({len(inside)} shown)")
+        ax.plot([], [], color=COLORS.get(method, "C0"), lw=2, alpha=0.4,
+                label="Monte Carlo samples inside the tactical-diameter interval")
         k = list(nominal["source"].values).index(method)
         ax.plot(nominal["y"].values[k] / L, nominal["x"].values[k] / L, color="k", lw=1.4, label="point estimate")
         if "truth" in nominal["source"].values:
@@ -122,61 +136,100 @@ def _track_figure(results, path: Path, marin) -> None:
             ax.plot(nominal["y"].values[j] / L, nominal["x"].values[j] / L, color="C3", lw=1.0, ls=":", label="truth")
         if marin is not None:
             ax.plot(marin["y_lpp"], marin["x_lpp"], "k--", lw=1.2, label=f"MARIN {RUN} (full scale, to 360 deg)")
-        ax.set_title(f"{method.upper()}: TD 95 % [{low:.2f}, {high:.2f}] Lpp", fontsize=10)
+        ax.set_title(f"{method.upper()}: TD {_interval_label(row)} Lpp", fontsize=9)
         ax.set_xlabel("y / Lpp (to starboard) [-]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
     axes.flat[0].set_ylabel("x / Lpp (approach course) [-]")
-    axes.flat[0].legend(fontsize=7, loc="lower right")
+    # one legend below the panels: inside, it covered the tracks
+    handles, labels = axes.flat[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
     fig.suptitle(f"35 deg turn to starboard, {results.ship.name}: Monte Carlo tracks per identification method")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.06, 1, 1))
     save_figure(fig, path)
 
 
-def _heading_figure(results, path: Path, marin_model) -> None:
+def _nominal_heading(results, method: str, t: np.ndarray) -> np.ndarray:
+    """The point estimate's heading change [deg] at times ``t`` since execute (its own run, interpolated)."""
+    nominal = results.nominal["turning_35"]
+    k = list(nominal["source"].values).index(method)
+    return np.interp(t, nominal["time"].values, np.degrees(nominal["psi"].values[k]), right=np.nan)
+
+
+def heading_deviation(results, method: str) -> dict[str, np.ndarray]:
+    """Percentiles of the heading change over the Monte Carlo samples minus the point estimate's heading [deg]."""
+    ds = results.mc_turning[method]
+    t = ds["time"].values
+    nominal = _nominal_heading(results, method, t)
+    band = ds["band"].sel(series="psi_deg")
+    return {"time_s": t, **{f"p{p:g}": band.sel(percentile=p).values - nominal for p in (2.5, 50.0, 97.5)}}
+
+
+def _heading_figure(results, path: Path, marin_model, intervals: pd.DataFrame) -> None:
     plt = pyplot()
-    fig, ax = plt.subplots(figsize=(9, 4.5))
+    fig, (top, ax) = plt.subplots(2, 1, figsize=(9, 7), sharex=True, gridspec_kw={"height_ratios": (1, 1.4)})
     for method, ds in results.mc_turning.items():
-        band = ds["band"].sel(series="psi_deg")
-        t = ds["time"].values
         c = COLORS.get(method, "C0")
-        ax.fill_between(t, band.sel(percentile=2.5), band.sel(percentile=97.5), color=c, alpha=0.2, lw=0)
-        ax.plot(t, band.sel(percentile=50.0), color=c, lw=1.2, label=f"{method.upper()} median and 95 % band")
+        t = ds["time"].values
+        top.plot(t, _nominal_heading(results, method, t), color=c, lw=1.2, label=f"{method.upper()} point estimate")
+        row = intervals[(intervals.method == method) & (intervals.output == "tactical_diameter_lpp")].iloc[0]
+        d = heading_deviation(results, method)
+        what = "95 % band" if row["interval_95_supported"] else f"range of the {int(row['distinct_members'])} members"
+        ax.fill_between(t, d["p2.5"], d["p97.5"], color=c, alpha=0.1, lw=0)
+        for edge in ("p2.5", "p97.5"):
+            ax.plot(t, d[edge], color=c, lw=0.9, ls="--")
+        ax.plot(t, d["p50"], color=c, lw=1.2, label=f"{method.upper()}: Monte Carlo median and {what}")
     if marin_model is not None:
-        ax.plot(marin_model["time_s"], marin_model["psi_deg"], "k--", lw=1.2, label=f"MARIN {RUN} (Froude-scaled time)")
+        top.plot(marin_model["time_s"], marin_model["psi_deg"], "k--", lw=1.2, label=f"MARIN {RUN} (Froude-scaled time)")
     t_end = max(float(ds["time"].values[-1]) for ds in results.mc_turning.values())
-    ax.set_xlim(0, t_end)
-    ax.set_ylim(0, 380)
+    top.set_xlim(0, t_end)
+    top.set_ylim(0, 380)
+    top.set_ylabel("heading change [deg]")
+    top.set_title("Heading in the 35 deg turn (top) and its spread about each method's point estimate (bottom)", fontsize=10)
+    top.grid(True, alpha=0.3)
+    top.legend(fontsize=8, loc="lower right")
+    ax.axhline(0, color="k", lw=0.6)
     ax.set_xlabel(f"time since execute [s] ({results.ship.name} scale)")
-    ax.set_ylabel("heading change [deg]")
-    ax.set_title("Heading in the 35 deg turn: Monte Carlo bands per identification method")
+    ax.set_ylabel("heading - point estimate's heading [deg]")
     ax.grid(True, alpha=0.3)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left")
+    fig.tight_layout()
     save_figure(fig, path)
 
 
 def _histogram_figure(results, path: Path, intervals: pd.DataFrame) -> None:
     plt = pyplot()
     methods = list(results.mc_turning)
-    fig, axes = plt.subplots(len(methods), 1, figsize=(8, 2.4 * len(methods)), squeeze=False, sharex=True)
+    fig, axes = plt.subplots(len(methods), 1, figsize=(8, 2.5 * len(methods)), squeeze=False, sharex=True)
     for ax, method in zip(axes.flat, methods):
         ds = results.mc_turning[method]
         td = ds["tactical_diameter_lpp"].values
         td = td[np.isfinite(td)]
         row = intervals[(intervals.method == method) & (intervals.output == "tactical_diameter_lpp")].iloc[0]
-        ax.hist(td, bins=40, color=COLORS.get(method, "C0"), alpha=0.6, density=True, label=f"{method.upper()} ({len(td)} samples)")
-        for v, style, text in ((row["low_95"], "--", "2.5 / 97.5 %"), (row["high_95"], "--", None)):
-            ax.axvline(v, color=COLORS.get(method, "C0"), ls=style, lw=1.2, label=text)
+        c = COLORS.get(method, "C0")
+        if row["interval_95_supported"]:
+            ax.hist(td, bins=40, color=c, alpha=0.6, density=True, label=f"{method.upper()} ({len(td)} samples)")
+            for v, text in ((row["low_95"], "2.5 / 97.5 %"), (row["high_95"], None)):
+                ax.axvline(v, color=c, ls="--", lw=1.2, label=text)
+            ax.set_ylabel("density [1/Lpp]")
+        else:
+            # too few members for a distribution: each member is a point, with their range
+            members = np.unique(td)
+            ax.plot(members, np.full(members.size, 0.5), "o", color=c, ms=7,
+                    label=f"{method.upper()}: the {members.size} members (too few for a 95 % interval)")
+            ax.hlines(0.5, row["members_low"], row["members_high"], color=c, lw=1.0)
+            ax.set_ylim(0, 1)
+            ax.set_yticks([])
         ax.axvline(row["nominal"], color="k", lw=1.0, label="point estimate")
         if np.isfinite(row["truth"]):
             ax.axvline(row["truth"], color="C3", ls=":", lw=1.4, label="truth")
         if np.isfinite(row["marin"]):
             ax.axvline(row["marin"], color="k", ls="--", lw=1.4, label=f"MARIN {RUN}")
-        ax.set_ylabel("density [1/Lpp]")
-        ax.legend(fontsize=7, loc="upper right")
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         ax.grid(True, alpha=0.3)
     axes.flat[-1].set_xlabel("tactical diameter / Lpp [-]")
-    fig.suptitle("Tactical diameter of the 35 deg turn: distribution and 95 % interval per method")
+    fig.suptitle("Tactical diameter of the 35 deg turn per method: Monte Carlo distribution and 95 % interval, "
+                 "or the ensemble's members", fontsize=10)
     fig.tight_layout()
     save_figure(fig, path)
 
@@ -194,13 +247,13 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                          for m, ds in results.mc_turning.items()], ignore_index=True) if results.mc_turning else pd.DataFrame()
     files.append(write_csv(samples, out / "bands_tactical_diameter_samples.csv"))
     marin = results.marin(RUN)
-    marin_frame = first_turn(approach_frame(marin)) if marin is not None else None
+    marin_frame = clip_to_turn(approach_frame(marin), 360.0) if marin is not None else None
     marin_model = results.marin(RUN, model_scale=True)
     marin_model_frame = approach_frame(marin_model) if marin_model is not None else None
     figs = {"tracks": out / "bands_tracks.png", "heading": out / "bands_heading.png", "hist": out / "bands_tactical_diameter.png"}
     if results.mc_turning:
-        _track_figure(results, figs["tracks"], marin_frame)
-        _heading_figure(results, figs["heading"], marin_model_frame)
+        _track_figure(results, figs["tracks"], marin_frame, intervals)
+        _heading_figure(results, figs["heading"], marin_model_frame, intervals)
         _histogram_figure(results, figs["hist"], intervals)
         files += list(figs.values())
 
@@ -221,44 +274,70 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                   "the heading's time axis is Froude-scaled to the simulated ship (t_model = t_full / sqrt(scale)). "
                   "Published experiment uncertainty: about ±0.1 Lpp on advance and tactical diameter.", ""]
     td = intervals[intervals.output == "tactical_diameter_lpp"]
+    have_marin = bool(td["marin"].notna().any()) if not td.empty else False
     headline = []
     sentences = []
     for r in td.itertuples():
-        s = (f"{METHOD_NAMES[r.method]}: tactical diameter {fixed(r.median, 2)} Lpp, 95 % interval "
-             f"[{fixed(r.low_95, 2)}, {fixed(r.high_95, 2)}] Lpp (width {fixed(r.width_95, 3)})")
+        # every number named by its statistic: the point estimate (the identified set's own run), the Monte Carlo
+        # median and mean, and the 95 % interval (or the members' range where they are too few for one)
+        s = (f"{METHOD_NAMES[r.method]}: tactical diameter point estimate {fixed(r.nominal, 3)} Lpp; Monte Carlo median "
+             f"{fixed(r.median, 3)}, mean {fixed(r.mean, 3)}; ")
+        if r.interval_95_supported:
+            s += f"95 % interval [{fixed(r.low_95, 2)}, {fixed(r.high_95, 2)}] Lpp (width {fixed(r.width_95, 3)})"
+        else:
+            s += (f"range of its {int(r.distinct_members)} members [{fixed(r.shown_low, 2)}, {fixed(r.shown_high, 2)}] Lpp "
+                  f"(fewer than {MIN_MEMBERS_95} members: no 95 % interval)")
         if np.isfinite(r.marin):
-            gap = r.marin - r.high_95 if r.marin > r.high_95 else (r.marin - r.low_95 if r.marin < r.low_95 else 0.0)
+            gap = r.marin - r.shown_high if r.marin > r.shown_high else (r.marin - r.shown_low if r.marin < r.shown_low else 0.0)
             s += (", MARIN " + fixed(r.marin, 2) + (" inside" if gap == 0 else f" outside, {fixed(abs(gap), 2)} Lpp "
                                                     + ("above" if gap > 0 else "below")))
         if np.isfinite(r.truth):
             s += f"; truth {fixed(r.truth, 2)} {'inside' if r.truth_inside else 'outside'}"
         sentences.append(s)
-        headline.append(f"{r.method.upper()} [{fixed(r.low_95, 2)}, {fixed(r.high_95, 2)}]")
+        headline.append(f"{r.method.upper()} {'' if r.interval_95_supported else 'members '}"
+                        f"[{fixed(r.shown_low, 2)}, {fixed(r.shown_high, 2)}]")
     if sentences:
         lines += ["## Tactical diameter", "", ". ".join(sentences) + ".", ""]
-        widest = td.loc[td.width_95.idxmax()]
-        narrowest = td.loc[td.width_95.idxmin()]
-        lines += [f"Widest 95 % interval: {METHOD_NAMES[widest.method]} ({fixed(widest.width_95, 3)} Lpp); narrowest: "
-                  f"{METHOD_NAMES[narrowest.method]} ({fixed(narrowest.width_95, 3)} Lpp)."
-                  + (" Where MARIN lies outside every interval, the gap is not explained by the captive data's noise: it is "
-                     "model-form error or the differences between the tests (propeller, scale), which no coefficient band covers."
-                     if td["marin_inside"].notna().any() and not td["marin_inside"].fillna(False).any() else ""), ""]
-        lines += [image(figs["hist"], "tactical diameter distributions"), ""]
-    lines += ["## Indices: 95 % intervals per method", "",
-              table([(METHOD_NAMES[r.method], r.output.replace("_lpp", "").replace("_", " "), fixed(r.mean, 3), fixed(r.std, 3),
-                      f"[{fixed(r.low_95, 3)}, {fixed(r.high_95, 3)}]", fixed(r.nominal, 3), fixed(r.truth, 3), fixed(r.marin, 3),
-                      "-" if r.marin_inside is None else ("yes" if r.marin_inside else "no"),
-                      f"{r.n_valid}/{r.n_samples}" + ("" if pd.isna(r.distinct_members) else f" ({int(r.distinct_members)} distinct)"))
+        supported = td[td.interval_95_supported.astype(bool)]
+        if len(supported) > 1:
+            widest = supported.loc[supported.width_95.idxmax()]
+            narrowest = supported.loc[supported.width_95.idxmin()]
+            lines += [f"Widest 95 % interval: {METHOD_NAMES[widest.method]} ({fixed(widest.width_95, 3)} Lpp); narrowest: "
+                      f"{METHOD_NAMES[narrowest.method]} ({fixed(narrowest.width_95, 3)} Lpp)."]
+        else:
+            lines += [""]
+        lines[-1] += (" Where MARIN lies outside every interval, the gap is not explained by the captive data's noise: it is "
+                      "model-form error or the differences between the tests (propeller, scale), which no coefficient band "
+                      "covers." if td["marin_inside"].notna().any() and not td["marin_inside"].fillna(False).any() else "")
+        lines[-1] = lines[-1].strip()
+        lines += ["", image(figs["hist"], "tactical diameter distributions"), ""]
+    marin_columns = ["MARIN", "MARIN inside"] if have_marin else []
+    lines += ["## Indices: point estimate, Monte Carlo statistics and intervals per method", "",
+              table([(METHOD_NAMES[r.method], r.output.replace("_lpp", "").replace("_", " "), fixed(r.nominal, 3),
+                      fixed(r.median, 3), fixed(r.mean, 3), fixed(r.std, 3),
+                      (f"[{fixed(r.low_95, 3)}, {fixed(r.high_95, 3)}]" if r.interval_95_supported else
+                       f"members [{fixed(r.shown_low, 3)}, {fixed(r.shown_high, 3)}]"), fixed(r.truth, 3))
+                     + ((fixed(r.marin, 3), "-" if r.marin_inside is None else ("yes" if r.marin_inside else "no"))
+                        if have_marin else ())
+                     + (f"{r.n_valid}/{r.n_samples}" + ("" if pd.isna(r.distinct_members) else f" ({int(r.distinct_members)} distinct)"),)
                      for r in intervals.itertuples()],
-                    ["method", "index [Lpp]", "mean", "std", "95 % interval", "point estimate", "truth", "MARIN", "MARIN inside",
-                     "valid samples"]), ""]
+                    ["method", "index [Lpp]", "point estimate", "MC median", "MC mean", "MC std",
+                     "95 % interval (or members' range)", "truth"] + marin_columns + ["valid samples"]), "",
+              f"Point estimate: the index of the identified set's own run. MC: over the Monte Carlo samples. Ensembles "
+              f"with fewer than {MIN_MEMBERS_95} distinct members show their range, not a 95 % interval.", ""]
     if results.mc_turning_notes:
         lines += ["Not computed: " + "; ".join(f"{METHOD_NAMES[m]}: {t}" for m, t in results.mc_turning_notes.items()), ""]
     if results.mc_turning:
         lines += ["## Trajectory bands", "", image(figs["tracks"], "tracks"), "",
-                  f"Tracks of up to {TRACKS_SHOWN} samples whose tactical diameter lies inside the method's 95 % interval, "
-                  "the point estimate's track (black) and the measured one (dashed).", "",
-                  image(figs["heading"], "heading bands"), ""]
+                  f"Tracks of up to {TRACKS_SHOWN} samples whose tactical diameter lies inside the method's 95 % interval "
+                  "(or its members' range) and the point estimate's track (black)"
+                  + (f"; MARIN `{RUN}` dashed, cut at 360 deg of heading change like the simulated turns." if marin is not None
+                     else "; no measured track (no MARIN data)."), "",
+                  image(figs["heading"], "heading bands"), "",
+                  "Top: the heading of each method's point estimate"
+                  + (f" and of MARIN `{RUN}`" if marin is not None else "") + ". Bottom: the Monte Carlo spread as the "
+                  "deviation from the method's own point estimate (the three methods' headings lie within a few degrees "
+                  "of each other, so drawn as they are the bands hide each other).", ""]
     lines += ["Tables: [`bands_turning.csv`](bands_turning.csv) (percentiles of x, y, psi, r over samples at each time, "
               "per method), [`bands_indices.csv`](bands_indices.csv), "
               "[`bands_tactical_diameter_samples.csv`](bands_tactical_diameter_samples.csv).", ""]
@@ -269,4 +348,4 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     marin_text = ""
     if not td.empty and np.isfinite(td["marin"].iloc[0]):
         marin_text = f" vs MARIN {fixed(td['marin'].iloc[0], 2)}"
-    return files, "tactical diameter 95 % intervals (Lpp): " + ", ".join(headline) + marin_text + "."
+    return files, "tactical diameter intervals (Lpp; 95 %, or the members' range): " + ", ".join(headline) + marin_text + "."

@@ -18,6 +18,10 @@ MAX_FAILED = 0.01
 number ``mmguq report`` uses too (kept as a literal so that building the parser imports no SALib)."""
 
 
+MISSING_DATA_HINT = ("The measured data are not shipped: set MMGUQ_DATA to the folder that holds "
+                     "kvlcc2/free_running (default ../shared/data), or pass --free-running DIR")
+
+
 class UsageError(Exception):
     """Bad input: reported as one line, exit status 2."""
 
@@ -539,6 +543,9 @@ def cmd_report(args) -> int:
     result = run_report(args.out, config, workers=args.workers, scheduler=args.scheduler,
                         progress=not args.no_progress, inputs=inputs)
     print(f"wrote {len(result['files'])} files into {args.out} in {result['wall_s']:.0f} s; start with {result['index']}")
+    if result["results"].inputs.marin_missing:
+        # the last line of the run, on its own: easy to miss inside the progress lines
+        print(f"mmguq: warning: {result['results'].inputs.marin_warning()}", file=sys.stderr)
     return 0
 
 
@@ -554,10 +561,13 @@ def cmd_calibrate(args) -> int:
         if args.parameters or args.prior_std is not None:
             raise UsageError("--parameters and --prior-std belong to --method replay; the index fit takes --prior "
                              "and --prior-scale")
-        report = run_index_calibration(
-            names(args.fit), names(args.predict), ship=mmg.load_ship(args.ship), folders=args.free_running,
-            prior=args.prior, prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
-            out=args.out, seed=args.seed, n_samples=args.samples)
+        try:
+            report = run_index_calibration(
+                names(args.fit), names(args.predict), ship=mmg.load_ship(args.ship), folders=args.free_running,
+                prior=args.prior, prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
+                out=args.out, seed=args.seed, n_samples=args.samples)
+        except FileNotFoundError as exc:
+            raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
         print(json.dumps(report, allow_nan=False, default=float) if args.json else format_index_calibration(report))
         return 0
     from surrogate.calibration import format_report, run_calibration
@@ -567,9 +577,12 @@ def cmd_calibrate(args) -> int:
     if args.free_running and len(args.free_running) > 1:
         raise UsageError("--method replay reads one --free-running folder")
     folder = args.free_running[0] if args.free_running else data_dir() / "kvlcc2" / "free_running"
-    report = run_calibration(folder, names(args.fit), names(args.predict),
-                             parameters=names(args.parameters) if args.parameters else None, out=args.out,
-                             seed=args.seed, ship=args.ship, prior_std=args.prior_std, n_samples=args.samples)
+    try:
+        report = run_calibration(folder, names(args.fit), names(args.predict),
+                                 parameters=names(args.parameters) if args.parameters else None, out=args.out,
+                                 seed=args.seed, ship=args.ship, prior_std=args.prior_std, n_samples=args.samples)
+    except FileNotFoundError as exc:
+        raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json.dumps(report, allow_nan=False) if args.json else format_report(report))
     return 0
 

@@ -152,13 +152,27 @@ class Inputs:
     reference_label: str
     marin: dict[str, xr.Dataset]
     marin_note: str
+    marin_where: str = ""
+
+    @property
+    def marin_missing(self) -> list[str]:
+        """The MARIN runs the validation needs that were not found."""
+        return [run for run in MARIN_RUNS if run not in self.marin]
+
+    def marin_warning(self) -> str:
+        """One sentence for the end of a run that skipped (part of) the validation, naming how to give the data."""
+        missing = self.marin_missing
+        what = ("the validation against measured runs was skipped" if len(missing) == len(MARIN_RUNS)
+                else f"the comparisons with MARIN runs {', '.join(missing)} were skipped")
+        return (f"{what}: no MARIN free-running files for them in {self.marin_where or 'the data folder'}. "
+                "Set MMGUQ_DATA to the folder that holds kvlcc2/free_running, or pass --free-running DIR")
 
 
 _VIRTUAL_SOURCE = re.compile(r"virtual towing tank, truth ship (?P<ship>\S+) \((?P<set>[^)]+)\)")
 
 
-def find_marin(free_running: str | Path | None) -> tuple[dict[str, Path], str]:
-    """The MARIN files found (run -> path) and a note on where they were looked for.
+def find_marin(free_running: str | Path | None) -> tuple[dict[str, Path], str, str]:
+    """The MARIN files found (run -> path), a note on where they were looked for, and that folder.
 
     ``free_running``: a folder holding the ``MARIN_FREE_KVLCC2_*_m.dat`` files (directly or under
     ``kvlcc2/free_running``); None: :func:`mmg.marin_run_path` (``$MMGUQ_DATA``). A folder that is
@@ -188,13 +202,13 @@ def find_marin(free_running: str | Path | None) -> tuple[dict[str, Path], str]:
     else:
         note = (f"no MARIN free-running data found: expected MARIN_FREE_KVLCC2_{{{','.join(MARIN_RUNS)}}}_m.dat in {where} "
                 "(set $MMGUQ_DATA or pass --free-running DIR); the comparisons with measured runs are left out")
-    return paths, note
+    return paths, note, where
 
 
 def read_inputs(config: ReportConfig, captive=None, free_running=None) -> Inputs:
     """Read and check every input before any work: a captive file that fails the schema raises
     :class:`mmg.CaptiveDataError` here; a missing free-running folder raises FileNotFoundError."""
-    paths, marin_note = find_marin(free_running)
+    paths, marin_note, where = find_marin(free_running)
     yy = pd.Series(mmg.load_coefficients("yasukawa2015").to_dict())
     if captive is None:
         truth = mmg.load_ship("kvlcc2-l7")
@@ -223,6 +237,7 @@ def read_inputs(config: ReportConfig, captive=None, free_running=None) -> Inputs
             inputs = Inputs(frame, source, True, truth, pd.Series(truth.coefficients.to_dict()), "truth", {}, marin_note)
         else:
             inputs = Inputs(frame, source, False, None, yy, "Y&Y 2015", {}, marin_note)
+    inputs.marin_where = where
     for run, path in paths.items():
         inputs.marin[run] = mmg.read_marin(path)
     return inputs
@@ -563,22 +578,31 @@ def write_index(results: JobResults, out: Path, written: dict) -> Path:
 
     p = results.provenance
     cfg = results.config
-    lines = [f"# mmg-uq report: {results.ship.name}", "",
-             f"The main job (`mmguq report{' --quick' if cfg.budget == 'quick' else ''}`) from captive data to the answers: "
-             f"identification by least squares, SVM and ANN; Sobol sensitivity and Monte Carlo propagation for the "
-             f"{', '.join(MANOEUVRES.values())}; validation against the MARIN free-running runs.", "",
-             f"Captive data: {results.inputs.source}.", "", f"Free-running data: {results.inputs.marin_note}.", ""]
+    have = bool(results.inputs.marin)
+    lines = [f"# mmg-uq report: {results.ship.name}", ""]
+    if results.inputs.marin_missing:
+        lines += [f"> **Warning: {results.inputs.marin_warning()}.**", ""]
+    lines += [f"The main job (`mmguq report{' --quick' if cfg.budget == 'quick' else ''}`) from captive data to the answers: "
+              f"identification by least squares, SVM and ANN; Sobol sensitivity and Monte Carlo propagation for the "
+              f"{', '.join(MANOEUVRES.values())}; "
+              + ("validation against the MARIN free-running runs." if have else
+                 "the simulated indices and their IMO verdict (no measured runs to validate against)."), "",
+              f"Captive data: {results.inputs.source}.", "", f"Free-running data: {results.inputs.marin_note}.", ""]
     if cfg.budget == "quick":
         lines += ["**Quick budget**: few samples and a subset of coefficients, to try the job out; the numbers are "
                   "not converged. Run `mmguq report` without `--quick` for the full study.", ""]
     lines += ["## Reports", ""]
+    titles = dict(REPORT_TITLES)
+    if not have:
+        titles["validation"] = "Validation: simulated indices and the IMO verdict (no measured data)"
     for name, (paths, headline) in written.items():
-        if name in REPORT_TITLES:
-            lines.append(f"- [{REPORT_TITLES[name]}]({name}.md): {headline}")
+        if name in titles:
+            lines.append(f"- [{titles[name]}]({name}.md): {headline}")
     if "data" in written:
         lines += ["", "The campaigns' results (Sobol indices, Monte Carlo statistics) are in `data/` as NetCDF: "
                   + ", ".join(f"[`{Path(p).name}`](data/{Path(p).name})" for p in written["data"][0]) + "."]
-    lines += ["", "## Run", "", f"Seed {p.seed}; {cfg.budget} budget; executor {p.executor}; started {p.started}.", ""]
+    lines += ["", "## Run", "", f"Seed {p.seed}; {cfg.budget} budget; executor {p.executor}; simulation backend {p.backend}; "
+              f"started {p.started}; total wall time {p.wall_times.get('total', float('nan')):.0f} s.", ""]
     lines += [table([(k, v) for k, v in p.samples.items()], ["what", "size"], ["l", "l"]), ""]
     lines += ["Wall times:", "", table([(k, f"{v:.1f} s") for k, v in p.wall_times.items()], ["stage", "wall time"]), ""]
     lines += ["Versions:", "", table([(k, v) for k, v in p.versions.items()], ["package", "version"], ["l", "l"]), ""]

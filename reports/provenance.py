@@ -9,7 +9,17 @@ from dataclasses import dataclass, field
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
 
-PACKAGES = ("mmg-uq", "numpy", "scipy", "xarray", "pandas", "SALib", "scikit-learn", "torch", "matplotlib")
+PACKAGES = ("mmg-uq", "numpy", "numba", "scipy", "xarray", "pandas", "SALib", "scikit-learn", "torch", "matplotlib")
+
+
+def simulation_backend() -> str:
+    """Which backend ``simulate(..., backend="auto")`` runs the RK4 steps on here, in words."""
+    from mmg.backends import default_threads, resolve_backend
+
+    backend = resolve_backend("auto")
+    if backend == "numba":
+        return f"numba (compiled, {default_threads()} thread(s) per process)"
+    return f"{backend} (Numba is not importable here: the compiled path is about 2x faster)"
 
 
 def versions() -> dict[str, str]:
@@ -35,6 +45,7 @@ class Provenance:
     versions: dict[str, str] = field(default_factory=versions)
     started: str = field(default_factory=lambda: datetime.now(timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC"))
     executor: str = ""
+    backend: str = field(default_factory=simulation_backend)
 
     @contextmanager
     def timed(self, stage: str):
@@ -52,10 +63,15 @@ class Provenance:
                  f"captive data: {self.captive_source}."]
         if samples:
             lines += ["", "Sample sizes:", ""] + [f"- {k}: {v}" for k, v in samples.items()]
+        lines += ["", f"Simulation backend: {self.backend}; executor: {self.executor or 'this process'}."]
+        if self.wall_times:
+            lines += ["", "Wall times so far: " + ", ".join(f"{k} {v:.1f} s" for k, v in self.wall_times.items())
+                      + " (the whole job's, with its total: `README.md`, `run.json`)."]
         lines += ["", "Versions: " + ", ".join(f"{k} {v}" for k, v in self.versions.items()) + "."]
         return "\n".join(lines) + "\n"
 
     def as_dict(self) -> dict:
         return {"seed": self.seed, "budget": self.budget, "captive_source": self.captive_source,
                 "samples": dict(self.samples), "wall_times_s": {k: round(v, 2) for k, v in self.wall_times.items()},
-                "versions": dict(self.versions), "started": self.started, "executor": self.executor}
+                "versions": dict(self.versions), "started": self.started, "executor": self.executor,
+                "backend": self.backend}

@@ -20,6 +20,7 @@ import pandas as pd
 import mmg
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.holdout import validation_section
+from reports.manoeuvre_plots import clip_to_turn
 from reports.markdown import code, fixed, image, table, write_csv, write_text
 
 NAME = "validation"
@@ -122,15 +123,18 @@ def _turn_figure(results, path: Path) -> None:
             ax.plot(traj["y"].values[k] / L, traj["x"].values[k] / L, color=color, ls=ls, lw=1.2, label=f"simulated, {_name(source)}")
         measured = results.marin(run)
         if measured is not None:
-            m = approach_frame(measured)
-            ax.plot(m["y_lpp"], m["x_lpp"], "k--", lw=1.4, label=f"MARIN {run}")
+            # the measured run goes on into a pull-out: cut it where the simulated turns end
+            end = float(np.nanmax(np.abs(np.degrees(traj["psi"].values))))
+            m = clip_to_turn(approach_frame(measured), end)
+            ax.plot(m["y_lpp"], m["x_lpp"], "k--", lw=1.4, label=f"MARIN {run} (to {end:.0f} deg)")
         ax.set_title(RUN_TEXT[run])
         ax.set_xlabel("y / Lpp (to starboard) [-]")
         ax.set_ylabel("x / Lpp (approach course) [-]")
         ax.set_aspect("equal", adjustable="datalim")
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    fig.suptitle(f"Turning circles: {results.ship.name} simulated against MARIN (SIMMAN 2008)")
+    fig.suptitle(f"Turning circles: {results.ship.name} simulated" + (" against MARIN (SIMMAN 2008), measured tracks cut at "
+                 "the end of the simulated turn" if results.inputs.marin else " (no measured data)"))
     fig.tight_layout()
     save_figure(fig, path)
 
@@ -147,14 +151,16 @@ def _zigzag_figure(results, path: Path) -> None:
         measured = results.marin(run, model_scale=True)
         if measured is not None:
             m = approach_frame(measured)
-            ax.plot(m["time_s"], m["psi_deg"], "k--", lw=1.4, label=f"MARIN {run} heading")
+            ax.plot(m["time_s"], m["psi_deg"], "k--", lw=1.4, label="MARIN heading (the panel's run)")
         ax.set_title(RUN_TEXT[run])
         ax.set_ylabel("heading change, rudder [deg]")
         ax.grid(True, alpha=0.3)
-        ax.legend(fontsize=7, ncol=3, loc="upper right")
     axes[-1].set_xlabel(f"time since execute [s] ({results.ship.name} scale; MARIN Froude-scaled)")
-    fig.suptitle("20/20 zig-zags: simulated against MARIN")
-    fig.tight_layout()
+    fig.suptitle("20/20 zig-zags: simulated" + (" against MARIN" if results.inputs.marin else " (no measured data)"))
+    # one legend below both panels: inside, it covered the heading peaks
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=4, fontsize=8, frameon=False)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     save_figure(fig, path)
 
 
@@ -172,12 +178,16 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     sources = list(results.sources)
     have = indices["measured"].notna().any()
     label = {s: ("truth" if s == "truth" else METHOD_NAMES[s]) for s in sources}
-    lines = ["# Validation against the MARIN free-running tests", "",
+    lines = ["# Validation against the MARIN free-running tests" if results.inputs.marin else
+             "# Validation: simulated indices and the IMO verdict (no measured data)", "",
              f"Simulated: {results.ship.name}, each identified coefficient set"
              + (" and the truth of the virtual tank" if "truth" in sources else "")
-             + ", at its own self-propulsion point. Measured: MARIN, SIMMAN 2008 (full scale, model 1:45.7, a different "
-             "propeller from the one the coefficients describe). Indices from execute, in ship lengths; overshoots in deg. "
-             "Published experiment uncertainty: about ±0.1 Lpp on advance and tactical diameter, ±1 deg on overshoots.", ""]
+             + ", at its own self-propulsion point. "
+             + ("Measured: MARIN, SIMMAN 2008 (full scale, model 1:45.7, a different propeller from the one the coefficients "
+                "describe). " if have else "")
+             + "Indices from execute, in ship lengths; overshoots in deg."
+             + (" Published experiment uncertainty: about ±0.1 Lpp on advance and tactical diameter, ±1 deg on overshoots."
+                if have else ""), ""]
     headline = ""
     if not have:
         lines += [f"*MARIN data not found*: {results.inputs.marin_note}. Only the simulated indices and their IMO verdict "
@@ -221,16 +231,17 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     for _, r in indices.iterrows():
         unit = r.unit
         digits = 3 if unit == "Lpp" else 2
-        row = [code(r.run), r["index"].replace("_lpp", "").replace("_deg", "").replace("_", " ") + f" [{unit}]",
-               fixed(r.measured, digits)]
+        row = [code(r.run) if have else r.manoeuvre, r["index"].replace("_lpp", "").replace("_deg", "").replace("_", " ")
+               + f" [{unit}]"] + ([fixed(r.measured, digits)] if have else [])
         row += [fixed(r[s], digits) for s in sources]
-        row += [fixed(r["lsq_error"], digits, True)]
+        row += [fixed(r["lsq_error"], digits, True)] if have else []
         if np.isfinite(r.get("lsq_low_95", np.nan)):
             row.append(f"[{fixed(r.lsq_low_95, digits)}, {fixed(r.lsq_high_95, digits)}]")
         else:
             row.append("-")
         rows.append(row)
-    lines += [table(rows, ["run", "index", "measured"] + [label[s] for s in sources] + ["LSQ - measured", "LSQ 95 % (MC)"]), ""]
+    lines += [table(rows, (["run", "index", "measured"] if have else ["manoeuvre", "index"]) + [label[s] for s in sources]
+                    + (["LSQ - measured"] if have else []) + ["LSQ 95 % (MC)"]), ""]
     lines += [image(turn_png, "turning circles"), "", image(zz_png, "zig-zags"), ""]
     lines += validation_section(results.holdout, out, files)
     lines += ["## IMO MSC.137(76) verdict", ""]
@@ -257,7 +268,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                         "criteria it can be assessed on")
     l_over_v = float(by[order[0]]["L_over_V_s"].iloc[0])
     lines += ["; ".join(verdicts) + f". L/V = {l_over_v:.1f} s at full scale for the simulated ship. The stopping test "
-              "is not assessable (no astern propeller model); the measured runs show no 10/10 zig-zag.", ""]
+              "is not assessable (no astern propeller model)"
+              + ("; the measured runs show no 10/10 zig-zag." if "MARIN" in order else "."), ""]
     lines += ["Tables: [`validation_indices.csv`](validation_indices.csv), [`validation_imo.csv`](validation_imo.csv).", ""]
     lines.append(results.provenance.footer(("captive conditions", "Monte Carlo")))
     files.insert(0, write_text(out / f"{NAME}.md", "\n".join(lines)))
