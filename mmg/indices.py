@@ -18,10 +18,13 @@ Definitions (ITTC 7.5-04-02-01, REFERENCE §5):
   180 deg. Turns to port give the same positive magnitudes.
 - *steady turning diameter* D = 2 U / |r| and *speed ratio* U / U_approach, with U and r averaged
   over the steady turn: the last full revolution (360 deg of heading change) before the run ends
-  or the rudder leaves its turning angle by more than 1 deg (a pull-out), but never earlier than
-  270 deg of heading change; at least 90 deg of it are needed, so D is NaN for a run that does
-  not turn through 360 deg. A whole revolution averages out errors that are fixed in the earth
-  frame (a current, an offset in measured velocities), which a part revolution would not.
+  or the rudder leaves its turning angle by more than 1 deg (a pull-out), counted only where the
+  turn is steady over it: the yaw rate changes by less than ``STEADY_YAW_RATE_CHANGE`` (1 %) of
+  its mean over the revolution (least-squares slope of r times the revolution's duration, so
+  measurement noise averages out). Otherwise D and the speed ratio are NaN: not reached. For
+  KVLCC2 at 35 deg the yaw rate still falls 3 % over the revolution from 180 to 540 deg and
+  0.2 % from 360 to 720 deg: a run needs about 720 deg. A whole revolution averages out errors
+  that are fixed in the earth frame (a current, an offset in measured velocities).
 - *zig-zag a/b*: reversals are found from the heading itself, when the heading change relative
   to the approach course reaches +b and -b in turn (first to whichever side is reached first),
   so measured runs need no rudder log. *Overshoot*: the heading extreme beyond b after each
@@ -49,9 +52,10 @@ from mmg.trajectory import earth_velocities
 
 EXECUTE_THRESHOLD_DEG = 0.5
 RUDDER_RELEASE_DEG = 1.0
-STEADY_FROM_DEG = 270.0
 STEADY_REVOLUTION_DEG = 360.0
-STEADY_MIN_SPAN_DEG = 90.0
+STEADY_YAW_RATE_CHANGE = 0.01
+STEADY_RUN_DEG = 720.0  # heading change a turning run needs to reach the steady turn (module docstring)
+RUDDER_READ_AT_DEG = 90.0
 MANOEUVRES = ("turning", "zigzag")
 
 _BISECTIONS = 60
@@ -302,24 +306,35 @@ def _approach_frame(run: _Run, execute: np.ndarray, t: np.ndarray, direction: np
 
 
 def _steady_turn(run: _Run, turned: _Signal, execute: np.ndarray, direction: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """Mean speed [m/s] and yaw rate towards the turn [rad/s] over the steady turn (module docstring)."""
+    """Mean speed [m/s] and yaw rate towards the turn [rad/s] over the steady turn (module docstring); NaN where
+    the run has no full revolution after execute, or the yaw rate still changes over its last one."""
     rows = np.arange(run.n_samples)
-    settled = turned.first_crossing(math.radians(STEADY_FROM_DEG), execute)
+    # the turning rudder angle, read where the ramp is long over (90 deg of heading change); a pull-out releases it
+    settled = turned.first_crossing(math.radians(RUDDER_READ_AT_DEG), execute)
     held_rudder = run.delta.at(settled)
     released = (run.time > settled[:, None]) & (np.abs(run.delta.value - held_rudder[:, None]) > math.radians(RUDDER_RELEASE_DEG))
     release = np.where(released.any(axis=1), released.argmax(axis=1), run.time.size)
-    turning = (run.time >= settled[:, None]) & (np.arange(run.time.size) < release[:, None])
+    turning = (run.time >= execute[:, None]) & (np.arange(run.time.size) < release[:, None])
     turning &= np.isfinite(turned.value) & np.isfinite(run.speed) & np.isfinite(run.yaw_rate)
     last = run.time.size - 1 - turning[:, ::-1].argmax(axis=1)
     end = np.where(turning.any(axis=1), turned.value[rows, last], np.nan)
-    start = np.maximum(math.radians(STEADY_FROM_DEG), end - math.radians(STEADY_REVOLUTION_DEG))
-    long_enough = end - start >= math.radians(STEADY_MIN_SPAN_DEG)
-    window = turning & (run.time >= turned.first_crossing(start, execute)[:, None]) & long_enough[:, None]
+    start = end - math.radians(STEADY_REVOLUTION_DEG)
+    full = start >= 0.0
+    window = turning & (run.time >= turned.first_crossing(np.where(full, start, np.nan), execute)[:, None]) & full[:, None]
     count = window.sum(axis=1)
+    r = np.where(window, direction[:, None] * run.yaw_rate, 0.0)
+    t = np.where(window, run.time, 0.0)
     with np.errstate(invalid="ignore", divide="ignore"):
         speed = _row_sum(np.where(window, run.speed, 0.0)) / count
-        yaw_rate = _row_sum(np.where(window, direction[:, None] * run.yaw_rate, 0.0)) / count
-    return np.where(count > 0, speed, np.nan), np.where(count > 0, yaw_rate, np.nan)
+        yaw_rate = _row_sum(r) / count
+        # least-squares slope of r over the revolution, times its duration, relative to the mean
+        t_mean = _row_sum(t) / count
+        dt = np.where(window, run.time - t_mean[:, None], 0.0)
+        slope = _row_sum(dt * r) / _row_sum(dt * dt)
+        duration = np.where(window, run.time, -np.inf).max(axis=1) - np.where(window, run.time, np.inf).min(axis=1)
+        change = np.abs(slope) * duration / np.abs(yaw_rate)
+    steady = (count > 2) & (change < STEADY_YAW_RATE_CHANGE)
+    return np.where(steady, speed, np.nan), np.where(steady, yaw_rate, np.nan)
 
 
 # --- the indices -------------------------------------------------------------------------------

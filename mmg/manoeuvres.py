@@ -135,7 +135,7 @@ class Turning(Manoeuvre):
     for ``pullout_lengths`` ship lengths (the pull-out test after a turn)."""
 
     rudder_deg: float = 35.0
-    until_heading_deg: float = 540.0
+    until_heading_deg: float = 720.0  # two revolutions: the steady turn (mmg.indices) needs the second
     pullout: bool = False
     pullout_lengths: float = 15.0
     max_lengths: float = 60.0

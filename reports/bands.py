@@ -129,11 +129,14 @@ def _track_figure(results, path: Path, marin, intervals: pd.DataFrame) -> None:
             ax.plot(y[i], x[i], color=COLORS.get(method, "C0"), lw=0.5, alpha=0.12)
         ax.plot([], [], color=COLORS.get(method, "C0"), lw=2, alpha=0.4,
                 label="Monte Carlo samples inside the tactical-diameter interval")
+        first = np.abs(np.degrees(nominal["psi"].values)) <= 360.0  # the point estimates run on to 720 deg
         k = list(nominal["source"].values).index(method)
-        ax.plot(nominal["y"].values[k] / L, nominal["x"].values[k] / L, color="k", lw=1.4, label="point estimate")
+        ax.plot(nominal["y"].values[k][first[k]] / L, nominal["x"].values[k][first[k]] / L, color="k", lw=1.4,
+                label="point estimate")
         if "truth" in nominal["source"].values:
             j = list(nominal["source"].values).index("truth")
-            ax.plot(nominal["y"].values[j] / L, nominal["x"].values[j] / L, color="C3", lw=1.0, ls=":", label="truth")
+            ax.plot(nominal["y"].values[j][first[j]] / L, nominal["x"].values[j][first[j]] / L, color="C3", lw=1.0, ls=":",
+                    label="truth")
         if marin is not None:
             ax.plot(marin["y_lpp"], marin["x_lpp"], "k--", lw=1.2, label=f"MARIN {RUN} (full scale, to 360 deg)")
         ax.set_title(f"{method.upper()}: TD {_interval_label(row)} Lpp", fontsize=9)
@@ -259,7 +262,9 @@ def write(results, out: Path) -> tuple[list[Path], str]:
 
     cfg = results.config
     lines = ["# Confidence bands on the 35 deg turning circle", "",
-             f"Ship {results.ship.name}; the 35 deg turn to starboard, run to 360 deg of heading change. Each method's own "
+             f"Ship {results.ship.name}; the 35 deg turn to starboard, run to 360 deg of heading change (on to 720 deg for the "
+             "steady turning diameter and speed ratio: they are taken over the last revolution, where the yaw rate changes "
+             "by less than 1 % over it, else reported as not reached). Each method's own "
              f"uncertainty is propagated by Monte Carlo ({cfg.mc_n} samples, seed {cfg.seed}): least squares by its estimate "
              "and covariance (multivariate normal), SVM by its bootstrap refits and ANN by its ensemble members (both drawn "
              "with replacement, so the number of distinct coefficient sets is the number of members). Coefficients the "

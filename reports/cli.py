@@ -670,7 +670,8 @@ def build_parser() -> argparse.ArgumentParser:
     msub = sim.add_subparsers(dest="manoeuvre", required=True)
     t = msub.add_parser("turning", help="turning circle (positive rudder: starboard turn)")
     t.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg], positive to starboard")
-    t.add_argument("--until-heading", type=float, default=540.0, help="stop at this heading change [deg]")
+    t.add_argument("--until-heading", type=float, default=720.0,
+                   help="stop at this heading change [deg]; the steady diameter needs about 720")
     po = msub.add_parser("pullout", help="pull-out: steady turn, then rudder amidships")
     po.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg] of the turn")
     po.add_argument("--until-heading", type=float, default=360.0, help="heading change [deg] at which the rudder returns")

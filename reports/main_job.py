@@ -38,6 +38,7 @@ import mmg
 from mmg.coefficients import PARAMETERS, Coefficients
 from mmg.data_paths import MARIN_RUNS
 from mmg.freerunning import MARIN_LPP_FULL_SCALE
+from mmg.indices import STEADY_RUN_DEG
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
 from mmg.virtual_tank import MeasurementModel
@@ -365,7 +366,11 @@ def _nominal_runs(sources: dict[str, Ship]) -> dict[str, xr.Dataset]:
     keys = ["turning_35", "turning_-35", "zigzag_10", "zigzag_20", "zigzag_20_port"]
     runs = {}
     for key in keys:
-        traj = mmg.simulate(first, batch, manoeuvre(key))
+        man = manoeuvre(key)
+        if isinstance(man, Turning):
+            # on to 720 deg: the steady turn (mmg.indices) needs the second revolution; figures draw the first
+            man = replace(man, until_heading_deg=STEADY_RUN_DEG)
+        traj = mmg.simulate(first, batch, man)
         runs[key] = traj.assign_coords(source=("sample", names))
     return runs
 

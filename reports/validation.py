@@ -31,6 +31,7 @@ ZIGZAG_INDICES = (("overshoot_1_deg", "first overshoot", "deg"), ("overshoot_2_d
 RUN_TEXT = {"tc_-35": "35 deg turn to starboard", "tc_35": "35 deg turn to port",
             "zz_-20": "20/20 zig-zag, first rudder to starboard", "zz_20": "20/20 zig-zag, first rudder to port"}
 SOURCE_STYLE = {"truth": ("C3", ":"), "lsq": ("C0", "-"), "svm": ("C1", "-"), "ann": ("C2", "-")}
+DRAWN_TURN_DEG = 360.0
 LIMITS = {"Lpp": 0.1, "deg": 1.0}
 """Published experiment uncertainty (REFERENCE §3): about +-0.1 Lpp on advance and TD, +-1 deg on overshoots."""
 
@@ -106,6 +107,13 @@ def imo_table(results) -> pd.DataFrame:
     return pd.concat(frames, ignore_index=True)
 
 
+def _measured_text(r, digits: int, results) -> str:
+    """The measured value, or why there is none: a steady turn the run never reached (mmg.indices' rule)."""
+    if np.isfinite(r.measured) or r["index"] != "steady_turning_diameter_lpp" or r.run not in results.inputs.marin:
+        return fixed(r.measured, digits)
+    return "not reached"
+
+
 def _name(source) -> str:
     from reports.main_job import METHOD_NAMES
 
@@ -118,15 +126,16 @@ def _turn_figure(results, path: Path) -> None:
     L = results.ship.particulars.Lpp
     for ax, (run, key) in zip(axes, (("tc_-35", "turning_35"), ("tc_35", "turning_-35"))):
         traj = results.nominal[key]
+        first = np.abs(np.degrees(traj["psi"].values)) <= DRAWN_TURN_DEG  # the runs go on to 720 deg for the steady turn
         for k, source in enumerate(traj["source"].values):
             color, ls = SOURCE_STYLE.get(str(source), ("C4", "-"))
-            ax.plot(traj["y"].values[k] / L, traj["x"].values[k] / L, color=color, ls=ls, lw=1.2, label=f"simulated, {_name(source)}")
+            ax.plot(traj["y"].values[k][first[k]] / L, traj["x"].values[k][first[k]] / L, color=color, ls=ls, lw=1.2,
+                    label=f"simulated, {_name(source)}")
         measured = results.marin(run)
         if measured is not None:
-            # the measured run goes on into a pull-out: cut it where the simulated turns end
-            end = float(np.nanmax(np.abs(np.degrees(traj["psi"].values))))
-            m = clip_to_turn(approach_frame(measured), end)
-            ax.plot(m["y_lpp"], m["x_lpp"], "k--", lw=1.4, label=f"MARIN {run} (to {end:.0f} deg)")
+            # the measured run goes on into a pull-out: cut it where the drawn simulated turns end
+            m = clip_to_turn(approach_frame(measured), DRAWN_TURN_DEG)
+            ax.plot(m["y_lpp"], m["x_lpp"], "k--", lw=1.4, label=f"MARIN {run} (to {DRAWN_TURN_DEG:.0f} deg)")
         ax.set_title(RUN_TEXT[run])
         ax.set_xlabel("y / Lpp (to starboard) [-]")
         ax.set_ylabel("x / Lpp (approach course) [-]")
@@ -232,7 +241,7 @@ def write(results, out: Path) -> tuple[list[Path], str]:
         unit = r.unit
         digits = 3 if unit == "Lpp" else 2
         row = [code(r.run) if have else r.manoeuvre, r["index"].replace("_lpp", "").replace("_deg", "").replace("_", " ")
-               + f" [{unit}]"] + ([fixed(r.measured, digits)] if have else [])
+               + f" [{unit}]"] + ([_measured_text(r, digits, results)] if have else [])
         row += [fixed(r[s], digits) for s in sources]
         row += [fixed(r["lsq_error"], digits, True)] if have else []
         if np.isfinite(r.get("lsq_low_95", np.nan)):

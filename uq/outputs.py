@@ -19,7 +19,7 @@ and indices a run never reached (e.g. no third overshoot) are NaN; ``diverged`` 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import xarray as xr
@@ -27,7 +27,7 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.dynamics import RigidBody, state_derivatives
 from mmg.forces import mmg_forces
-from mmg.indices import turning_indices, zigzag_indices
+from mmg.indices import STEADY_RUN_DEG, turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
 from mmg.simulate import DEFAULT_SAVE_INTERVAL, simulate
@@ -37,6 +37,8 @@ TURNING_OUTPUTS = (
     "advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp",
     "speed_ratio", "time_to_90_s", "time_to_180_s",
 )
+STEADY_OUTPUTS = ("steady_turning_diameter_lpp", "speed_ratio")
+"""Turning outputs of the steady turn: computed from a run to :data:`mmg.indices.STEADY_RUN_DEG` whatever the turn's own end."""
 # name: (trajectory variable, factor to the output unit, units, long name)
 SERIES = {
     "psi_deg": ("psi", 180.0 / math.pi, "degree", "heading"),
@@ -236,8 +238,16 @@ class ManoeuvreModel:
     def time_grid(self) -> np.ndarray:
         return np.asarray(self.time, dtype=float)
 
+    @property
+    def steady_outputs(self) -> tuple[str, ...]:
+        return tuple(o for o in self.outputs if o in STEADY_OUTPUTS)
+
     def simulate(self, coefficients: Coefficients) -> xr.Dataset:
         manoeuvre = self.manoeuvre
+        if self.steady_outputs and isinstance(manoeuvre, Turning) and manoeuvre.until_heading_deg < STEADY_RUN_DEG:
+            # the steady turn needs about two revolutions (mmg.indices): the run goes on to 720 deg, the other
+            # indices are taken from it cut at the manoeuvre's own heading (_own_turn)
+            manoeuvre = replace(manoeuvre, until_heading_deg=STEADY_RUN_DEG)
         if self.series:
             # run two save intervals past the grid, so the last grid time lies between regular
             # saved points whatever the batch (the run's final, off-grid point comes later)
@@ -245,7 +255,7 @@ class ManoeuvreModel:
             unit = p.Lpp / p.U0
             save = self.save_interval if self.save_interval is not None else DEFAULT_SAVE_INTERVAL * unit
             step = self.dt if self.dt is not None else self.manoeuvre.default_step * unit
-            manoeuvre = RunAtLeast(self.manoeuvre, self.time[-1] + 2.0 * max(save, step))
+            manoeuvre = RunAtLeast(manoeuvre, self.time[-1] + 2.0 * max(save, step))
         return simulate(self.ship, coefficients, manoeuvre, dt=self.dt, save_interval=self.save_interval)
 
     def __call__(self, coefficients: Coefficients) -> xr.Dataset:
@@ -254,6 +264,10 @@ class ManoeuvreModel:
         if self.outputs:
             if isinstance(self.manoeuvre, Turning):
                 idx = turning_indices(_own_turn(traj, self.manoeuvre))
+                if self.steady_outputs and self.manoeuvre.until_heading_deg < STEADY_RUN_DEG:
+                    # each sample cut at its own 720 deg, so that its revolution does not depend on the batch
+                    steady = turning_indices(_own_turn(traj, replace(self.manoeuvre, until_heading_deg=STEADY_RUN_DEG)))
+                    idx = idx.assign({n: steady[n] for n in self.steady_outputs})
                 columns = {n: (idx[n].values, idx[n].attrs.get("units", ""), idx[n].attrs.get("long_name", n)) for n in self.outputs}
             else:
                 columns = _zigzag_columns(zigzag_indices(traj), self.outputs)
