@@ -24,7 +24,13 @@ INDICES = (
     ("zigzag_20", "overshoot_deg", 2, "20/20 second overshoot [deg]"),
     ("zigzag_10", "overshoot_deg", 1, "10/10 first overshoot [deg]"),
 )
-ERROR_CLIP = 100.0  # percent: bars beyond are drawn at the limit and labelled
+SYMLOG_LINEAR_PERCENT = 10.0  # the error axis is linear within +-10 % and logarithmic beyond
+NOT_ESTIMATED = "not estimated"
+
+
+def not_estimated(std: float, value: float) -> bool:
+    """An uncertainty the method does not give: zero spread (a stage every ensemble member shares) or none."""
+    return not np.isfinite(std) or abs(std) <= 1e-9 * max(abs(value), 1e-300)
 
 
 def coefficient_table(results) -> pd.DataFrame:
@@ -37,6 +43,9 @@ def coefficient_table(results) -> pd.DataFrame:
             r = float(ref.get(name, np.nan))
             std = float(est.std_.get(name, np.nan))
             lo, hi = float(iv.loc[name, "lower"]), float(iv.loc[name, "upper"])
+            if not_estimated(std, float(value)):
+                # the method's ensemble does not vary this stage: it has no uncertainty of its own (not zero)
+                std, lo, hi = np.nan, np.nan, np.nan
             rows.append({"method": method, "coefficient": name, "estimate": float(value), "std": std,
                          "lower_95": lo, "upper_95": hi, "reference": r, "error": float(value) - r,
                          "relative_error": (float(value) - r) / abs(r) if r else np.nan,
@@ -74,7 +83,8 @@ def method_table(results, coefficients: pd.DataFrame, indices: pd.DataFrame) -> 
                "median_abs_relative_error": float(np.nanmedian(np.abs(c["relative_error"]))),
                "max_abs_relative_error": float(np.nanmax(np.abs(c["relative_error"]))),
                "worst_coefficient": str(c.loc[c["relative_error"].abs().idxmax(), "coefficient"]) if c["relative_error"].notna().any() else "",
-               "reference_coverage_95": float(np.mean([bool(v) for v in c["reference_inside_95"] if v is not None])) if len(c) else np.nan,
+               "reference_coverage_95": (float(np.mean([bool(v) for v in c["reference_inside_95"] if v is not None and v == v]))
+                                         if c["reference_inside_95"].notna().any() else np.nan),
                "R2": r2}
         for col in indices.columns:
             row[col] = float(indices.loc[method, col]) if method in indices.index else np.nan
@@ -88,53 +98,111 @@ def _error_figure(results, coefficients: pd.DataFrame, path: Path) -> None:
     plt = pyplot()
     names_ = list(dict.fromkeys(coefficients["coefficient"]))
     methods = list(results.identified)
-    fig, ax = plt.subplots(figsize=(max(10, 0.5 * len(names_)), 4.8))
-    width = 0.8 / len(methods)
-    x = np.arange(len(names_))
+    fig, ax = plt.subplots(figsize=(8.5, max(5.0, 0.34 * len(names_) + 1.5)))
+    height = 0.8 / len(methods)
+    y = np.arange(len(names_))[::-1]
     for i, method in enumerate(methods):
         c = coefficients[coefficients.method == method].set_index("coefficient").reindex(names_)
         ref = c["reference"].abs().replace(0, np.nan)
         err = 100 * c["relative_error"].to_numpy()
         bar = 100 * 1.96 * c["std"].to_numpy() / ref.to_numpy()
-        shown = np.clip(err, -ERROR_CLIP, ERROR_CLIP)
-        pos = x + (i - (len(methods) - 1) / 2) * width
-        ax.bar(pos, shown, width, yerr=np.where(np.abs(err) > ERROR_CLIP, 0, bar), capsize=1.5,
-               color=COLORS.get(method, "C0"), label=f"{method.upper()} (error bars: ±1.96 std)")
-        for p, e in zip(pos, err):
-            if np.isfinite(e) and abs(e) > ERROR_CLIP:
-                ax.text(p, np.sign(e) * ERROR_CLIP * 0.98, f"{e:.0f}%", rotation=90, ha="center",
-                        va="top" if e > 0 else "bottom", fontsize=6)
-    ax.axhline(0, color="k", lw=0.8)
-    ax.set_xticks(x, names_, rotation=60, fontsize=8)
-    ax.set_ylim(-ERROR_CLIP * 1.05, ERROR_CLIP * 1.05)
-    ax.set_ylabel(f"(estimate - {results.inputs.reference_label}) / |{results.inputs.reference_label}| [%]")
+        pos = y + ((len(methods) - 1) / 2 - i) * height
+        ax.barh(pos, err, height, xerr=np.nan_to_num(bar), capsize=1.5, color=COLORS.get(method, "C0"),
+                label=f"{method.upper()} (bars: ±1.96 std where estimated)")
+    ax.axvline(0, color="k", lw=0.8)
+    ax.set_xscale("symlog", linthresh=SYMLOG_LINEAR_PERCENT)
+    ax.set_yticks(y, names_, fontsize=9)
+    ax.set_xlabel(f"(estimate - {results.inputs.reference_label}) / |{results.inputs.reference_label}| [%] "
+                  f"(linear within ±{SYMLOG_LINEAR_PERCENT:g} %, logarithmic beyond)")
     ax.set_title(f"Identified coefficients against {'the truth' if results.inputs.virtual else results.inputs.reference_label}: "
-                 "relative error per method")
-    ax.grid(True, axis="y", alpha=0.3)
-    ax.legend(fontsize=8)
+                 "relative error per method", fontsize=10)
+    ax.grid(True, axis="x", alpha=0.3, which="both")
+    ax.legend(fontsize=8, loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=len(methods), frameon=False)
+    fig.tight_layout()
     save_figure(fig, path)
+
+
+def index_intervals(results) -> dict[tuple[str, str], tuple[float, float, str]]:
+    """(source, index column) -> the Monte Carlo interval of that source's prediction where one was run: each
+    method's own turn; the least-squares posterior's zig-zags. 95 % percentiles, or the members' range."""
+    from reports.bands import MIN_MEMBERS_95
+
+    out = {}
+    for key, variable, k, text in INDICES:
+        output = variable if k is None else f"overshoot_{k}_deg"
+        runs = ({m: ds for m, ds in results.mc_turning.items()} if key == "turning_35"
+                else {"lsq": results.mc_zigzag[(key, "lsq")]} if (key, "lsq") in results.mc_zigzag else {})
+        for method, ds in runs.items():
+            if output not in ds["output"].values:
+                continue
+            space = results.identified[method].space
+            members = int(space.members.shape[0]) if space is not None and space.kind == "ensemble" else None
+            if members is not None and members < MIN_MEMBERS_95:
+                values = ds[output].values[np.isfinite(ds[output].values)] if output in ds else np.array([])
+                if values.size:
+                    out[(method, text)] = (float(values.min()), float(values.max()), f"range of {members} members")
+                continue
+            s = ds.sel(output=output)
+            out[(method, text)] = (float(s["interval_95_low"]), float(s["interval_95_high"]), "95 %")
+    return out
 
 
 def _index_figure(results, indices: pd.DataFrame, path: Path) -> None:
     plt = pyplot()
     cols = list(indices.columns)
-    fig, axes = plt.subplots(1, len(cols), figsize=(2.6 * len(cols), 3.6), squeeze=False)
+    intervals = index_intervals(results)
+    fig, axes = plt.subplots(1, len(cols), figsize=(2.8 * len(cols), 3.9), squeeze=False)
     for ax, col in zip(axes.flat, cols):
         values = indices[col]
-        colors = [COLORS.get(s, "C3") for s in values.index]
-        ax.bar(range(len(values)), values.to_numpy(), color=colors)
-        ax.set_xticks(range(len(values)), [s.upper() if s != "truth" else "truth" for s in values.index], fontsize=8)
-        ax.set_title(col, fontsize=9)
+        sources = [s for s in values.index if s != "truth"]
+        for i, source in enumerate(sources):
+            v = float(values[source])
+            iv = intervals.get((source, col))
+            err = None if iv is None else [[v - iv[0]], [iv[1] - v]]
+            ax.errorbar(i, v, yerr=err, fmt="o", color=COLORS.get(source, "C3"), capsize=4, ms=6)
+            ax.annotate(f"{v:.3g}", (i, v), textcoords="offset points", xytext=(7, -3), fontsize=7)
+        if "truth" in values.index and np.isfinite(values["truth"]):
+            ax.axhline(float(values["truth"]), color="C3", ls=":", lw=1.2, label="truth")
+        ax.set_xticks(range(len(sources)), [s.upper() for s in sources], fontsize=8)
+        ax.set_xlim(-0.6, len(sources) - 0.4)
         finite = values[np.isfinite(values)]
         if len(finite):
-            lo, hi = float(finite.min()), float(finite.max())
-            pad = max(0.05 * abs(hi), hi - lo)
-            ax.set_ylim(lo - pad, hi + pad)
+            # at least +-3 % of the value around the middle: small differences are not blown up
+            lows = [iv[0] for (s, c), iv in intervals.items() if c == col] + list(finite)
+            highs = [iv[1] for (s, c), iv in intervals.items() if c == col] + list(finite)
+            mid, half = 0.5 * (min(lows) + max(highs)), 0.5 * (max(highs) - min(lows))
+            half = max(1.15 * half, 0.03 * abs(mid))
+            ax.set_ylim(mid - half, mid + half)
+        ax.set_title(col, fontsize=9)
         ax.grid(True, axis="y", alpha=0.3)
     axes.flat[0].set_ylabel("index value (unit in the title)")
-    fig.suptitle("Indices simulated with each identified coefficient set")
+    if "truth" in indices.index:
+        axes.flat[0].legend(fontsize=7, loc="lower left")
+    fig.suptitle("Indices simulated with each identified set; bars: Monte Carlo 95 % interval (or the ensemble's range) "
+                 "where one was run", fontsize=9)
     fig.tight_layout()
     save_figure(fig, path)
+
+
+def coverage_sentence(methods: pd.DataFrame, coefficients: pd.DataFrame) -> str:
+    """How often each method's 95 % intervals hold the truth, against what honest intervals would give."""
+    from scipy.stats import binom
+
+    from reports.main_job import METHOD_NAMES
+
+    parts = []
+    for r in methods.itertuples():
+        c = coefficients[(coefficients.method == r.method) & coefficients["reference_inside_95"].notna()]
+        n, k = len(c), int(c["reference_inside_95"].astype(bool).sum())
+        if not n:
+            continue
+        low = int(binom.ppf(0.025, n, 0.95))  # fewer than this, by chance, in 2.5 % of repetitions
+        verdict = "as calibrated intervals would" if k >= low else "too few: its intervals are too narrow"
+        parts.append(f"{METHOD_NAMES[r.method]} {k} of {n} (calibrated intervals: {low} or more by chance; {verdict})")
+    if not parts:
+        return ""
+    return ("A calibrated 95 % interval holds the truth for 95 % of the coefficients on average. The intervals hold "
+            "the truth for: " + "; ".join(parts) + ".")
 
 
 def write(results, out: Path) -> tuple[list[Path], str]:
@@ -171,9 +239,7 @@ def write(results, out: Path) -> tuple[list[Path], str]:
             + ", ".join(f"{METHOD_NAMES[r.method]} {percent(r.median_abs_relative_error, 1, False)}" for r in methods.itertuples()
                         if r.method != best.method) + "). ")
     if virtual:
-        text += ("Share of coefficients whose 95 % interval holds the truth: "
-                 + ", ".join(f"{METHOD_NAMES[r.method]} {percent(r.reference_coverage_95, 0, False)}" for r in methods.itertuples())
-                 + " (95 % for calibrated intervals). ")
+        text += coverage_sentence(methods, coefficients) + " "
         errs = [c for c in methods.columns if c.startswith("error ")]
         if errs:
             td = "error tactical diameter [Lpp]"
@@ -207,10 +273,15 @@ def write(results, out: Path) -> tuple[list[Path], str]:
             if c is None:
                 row.append("-")
                 continue
-            std = c["std"] if abs(c["std"]) > 1e-9 * abs(c.estimate) else 0.0
-            row.append(f"{number(c.estimate, 4)} ± {number(std, 2)} ({percent(c.relative_error, 1)})")
+            spread = NOT_ESTIMATED if not np.isfinite(c["std"]) else number(c["std"], 2)
+            row.append(f"{number(c.estimate, 4)} ± {spread} ({percent(c.relative_error, 1)})")
         rows.append(row)
     lines += [table(rows, ["coefficient", ref_label] + [METHOD_NAMES[m] for m in results.identified]), ""]
+    if any(NOT_ESTIMATED in cell for row in rows for cell in row):
+        lines += [f"\"± {NOT_ESTIMATED}\": the method gives no uncertainty for that coefficient (its bootstrap or ensemble "
+                  "does not vary the stage that identifies it, so every member carries the same value); the uncertainty "
+                  "exists all the same: the least-squares column gives it. These coefficients are left out of the "
+                  "interval coverage above.", ""]
     prior = [p for p in results.identified["lsq"].estimator.sources_.items() if not str(p[1]).startswith("identified")]
     if prior:
         lines += ["Not identified by these captive tests (taken from the prior set, the same for every method): "
