@@ -44,7 +44,7 @@ from mmg.ship import Ship
 from mmg.virtual_tank import MeasurementModel
 from reports.markdown import write_text
 from reports.provenance import Provenance
-from reports.spaces import full_set, uncertainty_space
+from reports.spaces import full_set, group_order, reordered, uncertainty_space
 
 # --- what the job computes -------------------------------------------------------------------
 
@@ -282,6 +282,8 @@ class JobResults:
     """Held-out predictions of the measured free-running runs (:class:`reports.holdout.Holdout`), or None."""
     design: object | None = None
     """The captive-test design study (:class:`reports.design.DesignResult`), or None."""
+    posterior_sobol_reversed: dict[str, xr.Dataset] = field(default_factory=dict)
+    """The posterior group indices again with the groups' Cholesky order reversed: the order effect beside them."""
 
     @property
     def ship(self) -> Ship:
@@ -395,7 +397,7 @@ def _sobol_studies(ship: Ship, box, lsq: Identified, config: ReportConfig, stage
     """Sobol over the box for every manoeuvre, and over the least-squares posterior for the budget's."""
     from uq import run_sobol
 
-    sobol, posterior, note = {}, {}, ""
+    sobol, posterior, note, reversed_ = {}, {}, "", {}
     for key, text in MANOEUVRES.items():
         runs = config.sobol_n * (box.dimension + 2)
         with stage(f"Sobol {text}: D = {box.dimension}, N = {config.sobol_n} ({runs} runs + the group design)", f"sobol {key}"):
@@ -410,9 +412,14 @@ def _sobol_studies(ship: Ship, box, lsq: Identified, config: ReportConfig, stage
             try:
                 posterior[key] = run_sobol(ship, manoeuvre(key), lsq.space, config.posterior_sobol_n, config.seed,
                                            max_failed=config.max_failed, n_times=config.sobol_times, **common)
+                # the same posterior with the groups' Cholesky order reversed, for the order effect
+                reversed_space = reordered(lsq.space, group_order(lsq.space)[::-1])
+                reversed_[key] = run_sobol(ship, manoeuvre(key), reversed_space, config.posterior_sobol_n, config.seed,
+                                           max_failed=config.max_failed, n_times=config.sobol_times, series=(),
+                                           **common)
             except (ValueError, RuntimeError) as exc:
                 note = f"the posterior study of the {MANOEUVRES[key]} failed: {exc}"
-    return sobol, posterior, note
+    return sobol, posterior, note, reversed_
 
 
 def _montecarlo_studies(identified: dict[str, Identified], box, config: ReportConfig, stage: Stages, common: dict):
@@ -495,7 +502,7 @@ def run_report(
     with _executor(workers, scheduler) as ex:
         provenance.executor = ex.describe()
         common = dict(chunk_size=config.chunk_size, workdir=workdir, progress=progress or None, executor=ex)
-        sobol, posterior, posterior_note = _sobol_studies(lsq_ship, box, identified["lsq"], config, stage, common)
+        sobol, posterior, posterior_note, reversed_ = _sobol_studies(lsq_ship, box, identified["lsq"], config, stage, common)
         mc_turning, mc_notes, mc_zigzag = _montecarlo_studies(identified, box, config, stage, common)
     provenance.samples["Sobol, box"] = (
         f"N = {config.sobol_n} base points, D = {box.dimension} coefficients ({box.description}), "
@@ -505,7 +512,7 @@ def run_report(
         any_ds = next(iter(posterior.values()))
         provenance.samples["Sobol, least-squares posterior"] = (
             f"N = {config.posterior_sobol_n}, D = {any_ds.attrs['dimension']}, {any_ds.attrs['n_runs']} runs per manoeuvre "
-            f"({', '.join(MANOEUVRES[k] for k in posterior)})")
+            f"({', '.join(MANOEUVRES[k] for k in posterior)}), and again with the groups' Cholesky order reversed")
     provenance.samples["Monte Carlo"] = (f"{config.mc_n} samples per space, {config.mc_times} time points; "
                                          "ensembles (SVM bootstrap, ANN members) are drawn with replacement")
 
@@ -524,7 +531,8 @@ def run_report(
         held = holdout.compute(lsq_ship, identified["lsq"].estimator, folders, n_samples=config.holdout_samples,
                                seed=config.seed)
     results = JobResults(config, provenance, inputs, identified, box, sobol, posterior, posterior_note, mc_turning,
-                         mc_notes, mc_zigzag, list(sources), nominal, holdout=held)
+                         mc_notes, mc_zigzag, list(sources), nominal, holdout=held,
+                         posterior_sobol_reversed=reversed_)
     with stage("captive-test design: the fewest conditions for the paper plan's bands", "design"):
         from reports.design import compute as compute_design
 
@@ -562,6 +570,8 @@ def save_results(results: JobResults, folder: Path) -> list[Path]:
     folder.mkdir(parents=True, exist_ok=True)
     paths = [save(ds, folder / f"sobol_box_{key}.nc") for key, ds in results.sobol.items()]
     paths += [save(ds, folder / f"sobol_lsq_posterior_{key}.nc") for key, ds in results.posterior_sobol.items()]
+    paths += [save(ds, folder / f"sobol_lsq_posterior_reversed_order_{key}.nc")
+              for key, ds in results.posterior_sobol_reversed.items()]
     paths += [save(ds.drop_dims("sample"), folder / f"montecarlo_turning_35_{method}.nc") for method, ds in results.mc_turning.items()]
     paths += [save(ds.drop_dims("sample"), folder / f"montecarlo_{key}_{space}.nc") for (key, space), ds in results.mc_zigzag.items()]
     return paths

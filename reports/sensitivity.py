@@ -177,6 +177,27 @@ def sakamoto_check(sobol: dict, k: int) -> tuple[pd.DataFrame, str, str]:
     return frame, verdict, sentence
 
 
+def order_sentence(forward: pd.DataFrame, reverse: pd.DataFrame | None, order: list[str]) -> str:
+    """Which group leads, in both Cholesky orders where the reversed study ran, and how far the order moves S_T."""
+    lead = forward.iloc[0] if not forward.empty and np.isfinite(forward["ST"].iloc[0]) else None
+    if lead is None:
+        return "."
+    text = f"; in the order with {code(order[0])} first, {code(lead.group)} leads (S_T {with_interval(lead.ST, lead.ST_conf, 2)})"
+    if reverse is None or reverse.empty:
+        return text + "."
+    rev = reverse.sort_values("ST", ascending=False)
+    other = rev.index[0]
+    effect = (reverse["ST"] - forward.set_index("group")["ST"].reindex(reverse.index)).abs()
+    worst = effect.idxmax()
+    text += (f", with {code(order[-1])} first {code(other)} leads (S_T {fixed(rev['ST'].iloc[0], 2)}); the order moves "
+             f"{code(worst)}'s S_T most, by {fixed(effect[worst], 2)}")
+    if other == lead.group:
+        text += f". {code(lead.group)} leads in both orders: that finding does not depend on the order."
+    else:
+        text += ". The leading group depends on the order: read the two columns as bounds, not as a ranking."
+    return text
+
+
 def _bar_figure(sobol: dict, manoeuvres: dict, path: Path) -> None:
     plt = pyplot()
     panels = [(m, o) for m in manoeuvres if m in sobol for o in KEY_OUTPUTS.get(m, ()) if o in sobol[m]["output"].values]
@@ -202,26 +223,54 @@ def _bar_figure(sobol: dict, manoeuvres: dict, path: Path) -> None:
 
 
 def _group_figure(results, path: Path) -> None:
+    """Small multiples, one panel per study, manoeuvre and index: few bars each, so nothing needs ten colours."""
     plt = pyplot()
-    studies = [("box", results.sobol), ("least-squares posterior", results.posterior_sobol)]
-    panels = [(s, m, o) for s, sob in studies for m in sob for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in sob[m]]
+    panels = []
+    for m, ds in results.sobol.items():
+        panels += [("box", m, o) for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
+    for m, ds in results.posterior_sobol.items():
+        panels += [("posterior", m, o) for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
     if not panels:
         return
-    fig, ax = plt.subplots(figsize=(11, 4.2))
-    groups = list(dict.fromkeys(str(g) for _, sob in studies for m in sob if "group" in sob[m].coords for g in sob[m]["group"].values))
-    width = 0.8 / len(panels)
-    x = np.arange(len(groups))
-    for i, (s, m, o) in enumerate(panels):
-        ds = dict(studies)[s][m]
-        values = ds["ST_group"].sel(output=o).to_pandas().reindex(groups)
+    cols = min(4, len(panels))
+    rows = int(np.ceil(len(panels) / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(3.4 * cols, 2.9 * rows + 0.6), squeeze=False)
+    order = None
+    for ax, (study, m, o) in zip(axes.flat, panels):
+        ds = (results.sobol if study == "box" else results.posterior_sobol)[m]
+        groups = [str(g) for g in ds["group"].values]
+        y = np.arange(len(groups))[::-1]
+        st = ds["ST_group"].sel(output=o).to_pandas().reindex(groups)
         conf = ds["ST_group_conf"].sel(output=o).to_pandas().reindex(groups)
-        ax.bar(x + (i - (len(panels) - 1) / 2) * width, values.fillna(0), width, yerr=conf.fillna(0), capsize=2,
-               label=f"{s}: {MANOEUVRE_SHORT.get(m, m)} {label(o)}", hatch="//" if s != "box" else None)
-    ax.set_xticks(x, groups)
-    ax.set_ylabel("total-order group index S_T [-]")
-    ax.set_title("Group indices: box (plain) and least-squares posterior (hatched)")
-    ax.legend(fontsize=7, ncol=2)
-    ax.grid(True, axis="y", alpha=0.3)
+        if study == "box":
+            ax.barh(y, st.fillna(0), 0.6, xerr=conf.fillna(0), color="C0", capsize=2)
+            title = f"box: {MANOEUVRE_SHORT.get(m, m)} {label(o)}"
+        else:
+            order = list(dict.fromkeys(str(g) for g in ds["parameter_group"].values))
+            ax.barh(y + 0.18, st.fillna(0), 0.36, xerr=conf.fillna(0), color="C1", capsize=2)
+            rev = results.posterior_sobol_reversed.get(m)
+            if rev is not None:
+                rst = rev["ST_group"].sel(output=o).to_pandas().reindex(groups)
+                rconf = rev["ST_group_conf"].sel(output=o).to_pandas().reindex(groups)
+                ax.barh(y - 0.18, rst.fillna(0), 0.36, xerr=rconf.fillna(0), color="C2", hatch="//", capsize=2)
+            title = f"posterior: {MANOEUVRE_SHORT.get(m, m)} {label(o)}"
+        ax.set_yticks(y, groups, fontsize=8)
+        ax.set_title(title, fontsize=9)
+        ax.set_xlim(left=0.0)
+        ax.grid(True, axis="x", alpha=0.3)
+        ax.set_xlabel("total-order group index S_T [-]", fontsize=8)
+    for ax in list(axes.flat)[len(panels):]:
+        ax.set_visible(False)
+    from matplotlib.patches import Patch
+
+    handles = [Patch(color="C0", label="box (independent uniforms)")]
+    if results.posterior_sobol:
+        handles.append(Patch(color="C1", label=f"least-squares posterior, Cholesky order {order[0] if order else ''} first"))
+    if results.posterior_sobol_reversed:
+        handles.append(Patch(facecolor="C2", hatch="//", label=f"posterior, order reversed ({order[-1] if order else ''} first)"))
+    fig.legend(handles=handles, loc="lower center", ncol=len(handles), fontsize=8, frameon=False)
+    fig.suptitle("Group indices (error bars: 95 % bootstrap interval)", fontsize=10)
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
     save_figure(fig, path)
 
 
@@ -240,7 +289,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
             r.insert(0, "manoeuvre", m)
             r.insert(0, "study", "box")
             ranking_rows.append(r)
-    for study, sob in (("box", sobol), ("lsq-posterior", results.posterior_sobol)):
+    for study, sob in (("box", sobol), ("lsq-posterior", results.posterior_sobol),
+                       ("lsq-posterior-reversed-order", results.posterior_sobol_reversed)):
         for m, ds in sob.items():
             for o in ds["output"].values:
                 g = group_table(ds, str(o))
@@ -335,6 +385,16 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                   + (" (the groups are independent: the indices have their usual meaning)." if across < 1e-9 else
                      ", so a group's index is the part of the variance it adds beyond the groups before it, in the order "
                      + ", ".join(dict.fromkeys(str(g) for g in ds0['parameter_group'].values)) + "."), ""]
+        reversed_ = results.posterior_sobol_reversed
+        order = list(dict.fromkeys(str(g) for g in ds0["parameter_group"].values))
+        if reversed_ and across >= 1e-9:
+            lines += ["**The order effect, quantified.** Each posterior study was run twice: with the groups in the order "
+                      f"above ({code(order[0])} first) and reversed ({code(order[-1])} first). A group first in the order "
+                      "gets its full index (its own effect and what its correlated partners carry along), last only what "
+                      f"it adds beyond all the others (Mara & Tarantola 2012): for {code(order[0])} and {code(order[-1])}, "
+                      "first in one order and last in the other, the two columns are those two bounds of their share; the "
+                      "middle groups' values are partial indices between them. Where the columns differ much, the "
+                      "group's importance cannot be told apart from its correlated partners' by these data.", ""]
         for m, ds in results.posterior_sobol.items():
             for o in KEY_OUTPUTS.get(m, ()):
                 if o not in ds["output"].values:
@@ -343,14 +403,21 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                 sd_post = float(np.sqrt(ds["output_variance"].sel(output=o)))
                 sd_box = float(np.sqrt(sobol[m]["output_variance"].sel(output=o))) if m in sobol else np.nan
                 unit = UNITS.get(o, "deg")
-                lead = g.iloc[0] if not g.empty else None
+                rev = group_table(reversed_[m], o).set_index("group") if m in reversed_ else None
                 sentence = (f"**{MANOEUVRES[m]}, {label(o)}**: standard deviation {number(sd_post)} {unit} given the captive "
                             f"data, against {number(sd_box)} {unit} over the box")
-                if lead is not None and np.isfinite(lead.ST):
-                    sentence += f"; what is left comes mostly from {code(lead.group)} (S_T {with_interval(lead.ST, lead.ST_conf, 2)})"
-                lines += [sentence + ".", "",
-                          table([(code(r.group), with_interval(r.ST, r.ST_conf), with_interval(r.S1, r.S1_conf)) for r in g.itertuples()],
-                                ["group", "S_T ± 95 %", "S_1 ± 95 %"]), ""]
+                sentence += order_sentence(g, rev, order)
+                header = ["group", f"S_T ± 95 % ({order[0]} first)", f"S_1 ± 95 % ({order[0]} first)"]
+                rows = []
+                for r in g.itertuples():
+                    row = [code(r.group), with_interval(r.ST, r.ST_conf), with_interval(r.S1, r.S1_conf)]
+                    if rev is not None and r.group in rev.index:
+                        b = rev.loc[r.group]
+                        row += [with_interval(b.ST, b.ST_conf), fixed(abs(b.ST - r.ST), 2)]
+                    rows.append(row)
+                if rev is not None:
+                    header += [f"S_T ± 95 % ({order[-1]} first)", "order effect on S_T"]
+                lines += [sentence, "", table(rows, header), ""]
         if groups_png.exists():
             lines += [image(groups_png, "group indices"), ""]
     else:

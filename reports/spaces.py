@@ -7,6 +7,8 @@ Monte Carlo, which draws its members with replacement; the note says it cannot s
 
 from __future__ import annotations
 
+import numpy as np
+
 from mmg.coefficients import Coefficients
 from uq import ParameterSpace
 
@@ -21,6 +23,24 @@ def uncertainty_space(estimator) -> tuple[ParameterSpace | None, str]:
     if not space.sobol_ready:
         note += " (members drawn with replacement; too few or too alike for a covariance: Monte Carlo only)"
     return space, note
+
+
+def group_order(space: ParameterSpace) -> list[str]:
+    """The groups in the order their first coefficient comes in the space (its Cholesky order)."""
+    return list(dict.fromkeys(space.groups()))
+
+
+def reordered(space: ParameterSpace, groups: list[str]) -> ParameterSpace:
+    """The same multivariate normal with its coefficients sorted by ``groups`` (order kept within a group), so
+    that its decorrelated (Cholesky) coordinates, and the group indices over them, come in that order."""
+    if space.kind != "mvnormal":
+        raise ValueError(f"only a multivariate normal space can be reordered, got a {space.kind!r} space")
+    labels = space.groups()
+    order = sorted(range(len(space.names)), key=lambda i: (groups.index(labels[i]), i))
+    names = tuple(space.names[i] for i in order)
+    return ParameterSpace.from_normal(dict(zip(names, np.asarray(space.mean)[order])),
+                                      np.asarray(space.cov)[np.ix_(order, order)], names=names, base=space.base,
+                                      description=f"{space.description}; Cholesky order by group: {', '.join(groups)}")
 
 
 def full_set(coefficients: Coefficients, names) -> Coefficients:

@@ -113,9 +113,16 @@ def growth_sentence(results, key: str, events: pd.DataFrame) -> tuple[str, dict]
     within = np.isfinite(sd_psi)
     facts["heading_std_at_reversals"] = sd_psi[within]
     grows = bool(np.all(np.diff(sd_psi[within]) > 0)) if within.sum() > 1 else False
+    beyond = ""
+    if not within.all():
+        k = int(np.flatnonzero(~within)[0])
+        grid_end = float(ds["time"].values[np.isfinite(ds["series_variance"].sel(series="psi_deg").values)][-1])
+        beyond = (f" (reversal {k + 1} comes at t = {t_rev[k]:.0f} s on average, after the end of the heading's time grid "
+                  f"at {grid_end:.0f} s, so the heading's spread there is not computed; the reversal's own time and the "
+                  "overshoots are in the table below, from the indices of every run)")
     text = (f"Over the box, the heading's standard deviation at the mean reversal times (t = "
             + ", ".join(f"{t:.0f}" for t in t_rev[within]) + " s) is " + ", ".join(f"{s:.2f}" for s in sd_psi[within])
-            + " deg" + (f" (the run's time grid ends before reversal {int(np.flatnonzero(~within)[0]) + 1})" if not within.all() else "")
+            + " deg" + beyond
             + ": it " + ("grows after each reversal" if grows else "does not grow monotonically from reversal to reversal") + ". ")
     rstd = rev["std"].to_numpy()
     if rstd.size > 1:
@@ -188,7 +195,15 @@ def _figure(results, key: str, text: str, measured, path: Path, events: pd.DataF
         t = ds["time"].values
         ax.fill_between(t, band.sel(percentile=2.5), band.sel(percentile=97.5), color=color, alpha=0.25, lw=0,
                         label=f"{label}: 95 % band")
-        ax.plot(t, band.sel(percentile=50.0), color=color, lw=1.2, label=f"{label}: median")
+    # one run, not the pointwise median: a median over runs that peak at different times flattens the peaks
+    nominal = results.nominal.get(key)
+    if nominal is not None and "lsq" in [str(s) for s in nominal["source"].values]:
+        k = [str(s) for s in nominal["source"].values].index("lsq")
+        ax.plot(nominal["time"].values, np.degrees(nominal["psi"].values[k]), color="k", lw=1.2,
+                label="least-squares point estimate (centre of both spaces)")
+    grids = [float(ds["time"].values[-1]) for (k_, _), ds in results.mc_zigzag.items() if k_ == key]
+    if grids:
+        ax.set_xlim(0.0, max(grids))
     if measured is not None:
         ax.plot(measured["time_s"], measured["psi_deg"], "k--", lw=1.2, label=f"MARIN {ZIGZAGS[key]} (Froude-scaled time)")
     ax.set_ylabel("heading change [deg]")
