@@ -207,7 +207,8 @@ def plot_pullout(runs: dict, path) -> dict:
             continue
         d = data[side]
         ax.plot(d["time_s"], d["r_deg_s"], color=color, lw=1.3,
-                label=f"from a turn to {side}: residual {d['residual_r_deg_s']:+.3f} deg/s (r' {d['residual_r_prime']:+.3f})")
+                label=(f"from a turn to {side}: residual {d['residual_r_deg_s']:+.3f} deg/s "
+                       f"(r' {d['residual_r_prime']:+.3f})"))
         ax.axhline(d["residual_r_deg_s"], color=color, lw=0.8, ls=":")
     ax.axhline(0, color="k", lw=0.6)
     ax.set_xlabel("time since the rudder is back amidships [s]")

@@ -208,7 +208,9 @@ def _figure(results, key: str, text: str, measured, path: Path, events: pd.DataF
         ax.plot(measured["time_s"], measured["psi_deg"], "k--", lw=1.2, label=f"MARIN {ZIGZAGS[key]} (Froude-scaled time)")
     ax.set_ylabel("heading change [deg]")
     ax.set_title(f"{text}: heading")
-    ax.legend(fontsize=8, loc="upper right")
+    low, high = ax.get_ylim()
+    ax.set_ylim(low, high + 0.4 * (high - low))  # room above the peaks for the legend
+    ax.legend(fontsize=8, loc="upper center", ncol=2)
     ax.grid(True, alpha=0.3)
     ax = axes[1]
     for space, (label, color) in SPACES.items():

@@ -987,7 +987,13 @@ def format_report(report: dict) -> str:
         if not preds:
             continue
         lines += ["", f"## {title}", "",
-                  "| run | index | measured | captive | calibrated | 95 % band | inside | worse | replay captive -> calibrated |",
+                  "Closed loop: the standard manoeuvre simulated with its own rudder law (a zig-zag reverses when the "
+                  "simulated heading reaches b). Open-loop replay: the measured rudder history played back, so the "
+                  "reversals come when the measured ship's did; the two disagree wherever the simulated heading drifts "
+                  "from the measured one, and only the closed-loop column compares with the measured index as a "
+                  "prediction would.", "",
+                  "| run | index | measured | captive (closed loop) | calibrated | 95 % band | inside | worse "
+                  "| open-loop replay: captive -> calibrated |",
                   "|---|---|---|---|---|---|---|---|---|"]
         for p in preds:
             for row in p["indices"]:

@@ -31,7 +31,8 @@ def test_sobol_prints_intervals_warns_at_small_n_and_cleans_up(capsys, tmp_path)
     # a named --workdir is the user's: it stays
     work = tmp_path / "chunks"
     code = main(["sobol", "--manoeuvre", "turning", "--spread", "10%", "--parameters", "Y_v,N_v", "--n", "16",
-                 "--no-groups", "--no-progress", "--workers", "1", "--out", str(tmp_path / "s2.nc"), "--workdir", str(work)])
+                 "--no-groups", "--no-progress", "--workers", "1", "--out", str(tmp_path / "s2.nc"),
+                 "--workdir", str(work)])
     assert code == 0 and work.is_dir()
 
 
@@ -54,3 +55,20 @@ def test_identify_hmri_reports_progress_and_an_implausible_x_H(capsys):
     assert x_h < -0.5
     assert f"x_H = {x_h:.3f} is outside the physically plausible range [-0.5, 0]" in err
     assert "rudder-axis assumption accounts for" in err
+
+
+def test_readme_captive_command_gives_the_reports_plan(capsys, tmp_path):
+    """The README's `mmguq captive virtual` line writes the very frame `mmguq report` starts from (82 conditions)."""
+    import numpy as np
+
+    import mmg
+    from reports.main_job import ReportConfig, read_inputs
+
+    out = tmp_path / "captive.csv"
+    code = main(["captive", "virtual", "--ship", "kvlcc2-l7", "--noise", "2%", "--noise-abs", "1e-4",
+                 "--negative", "mirrored", "--seed", "1", "--out", str(out)])
+    assert code == 0 and "wrote 82 captive-test conditions" in capsys.readouterr().out
+    written, report = mmg.read_captive(out), read_inputs(ReportConfig.full(seed=1)).frame
+    assert len(written) == len(report) == 82
+    for column in ("beta_deg", "r_prime", "delta_deg", "X_prime", "Y_prime", "N_prime"):
+        np.testing.assert_allclose(written[column].to_numpy(), report[column].to_numpy(), rtol=1e-12, equal_nan=True)

@@ -70,7 +70,8 @@ def _pullout(side, residual_deg_s, r0_deg_s=6.0, tau=5.0):
     time = np.linspace(0.0, 200.0, 4001)
     release = 40.0
     after = time - release
-    r = np.where(after < 0, r0_deg_s, residual_deg_s + (r0_deg_s - residual_deg_s) * np.exp(-np.maximum(after, 0) / tau))
+    decay = np.exp(-np.maximum(after, 0) / tau)
+    r = np.where(after < 0, r0_deg_s, residual_deg_s + (r0_deg_s - residual_deg_s) * decay)
     delta = np.where(time < 2.0, time / 2.0 * 35.0, np.where(after < 0, 35.0, 0.0))
     sign = 1.0 if side == "starboard" else -1.0
     return _synthetic(time, np.radians(sign * r), np.radians(sign * delta), {"manoeuvre": "pullout"})
@@ -83,7 +84,8 @@ def test_pullout_plot_residual_yaw_rates_and_verdict(tmp_path):
     assert data["starboard"]["residual_r_deg_s"] == pytest.approx(2.0, abs=1e-9)
     assert data["port"]["residual_r_deg_s"] == pytest.approx(-1.5, abs=1e-9)
     assert data["starboard"]["residual_r_prime"] == pytest.approx(math.radians(2.0), abs=1e-9)  # L = 1 m, U = 1 m/s
-    assert data["starboard"]["time_s"][0] == pytest.approx(0.0) and data["starboard"]["release_time_s"] == pytest.approx(40.0)
+    assert data["starboard"]["time_s"][0] == pytest.approx(0.0)
+    assert data["starboard"]["release_time_s"] == pytest.approx(40.0)
     assert data["verdict"].startswith("directionally unstable: a residual yaw rate remains on both sides")
     stable = plots.pullout_plot_data({"starboard": _pullout("starboard", 0.0), "port": _pullout("port", 0.0)})
     assert stable["verdict"].startswith("stable")
@@ -108,10 +110,12 @@ def test_cli_plots_and_negative_zigzag_angle(capsys, tmp_path):
     code = main(["simulate", "zigzag", "--angle", "-20", "--json", "--plot", str(tmp_path / "zz.png")])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and (tmp_path / "zz.png").exists()
-    assert report["indices"]["first_turn_direction"] == -1 and isinstance(report["indices"]["first_turn_direction"], int)
+    direction = report["indices"]["first_turn_direction"]
+    assert direction == -1 and isinstance(direction, int)
     code = main(["simulate", "zigzag", "--angle", "-20", "--first", "starboard"])
     assert code == 2 and "first rudder to port" in capsys.readouterr().err
-    code = main(["simulate", "spiral", "--max-rudder", "5", "--hold-lengths", "8", "--json", "--plot", str(tmp_path / "sp.png")])
+    code = main(["simulate", "spiral", "--max-rudder", "5", "--hold-lengths", "8", "--json",
+                 "--plot", str(tmp_path / "sp.png")])
     report = json.loads(capsys.readouterr().out)
     assert code == 0 and (tmp_path / "sp.png").exists()
     assert report["indices"]["descending_rudder_deg"][0] == 5.0 and report["indices"]["ascending_rudder_deg"][-1] == 5.0
