@@ -323,7 +323,10 @@ def _emit(report: dict, as_json: bool) -> None:
     head = [(k, v) for k, v in report.items() if not isinstance(v, dict)]
     _print_table("run", head)
     if "indices" in report:
-        _print_table("indices", list(report["indices"].items()))
+        steady = ("steady_turning_diameter_lpp", "steady_turning_diameter_m", "speed_ratio", "steady_speed_m_s",
+                  "steady_yaw_rate_deg_s")
+        _print_table("indices", [(k, "not reached (no steady revolution)" if v is None and k in steady else v)
+                                 for k, v in report["indices"].items()])
     if "imo" in report:
         rows = [(c["criterion"], f"{c['value']:.3f} {c['unit']} (limit {c['limit']:.3f}) {'PASS' if c['passed'] else 'FAIL'}"
                  if c["passed"] is not None else c["note"]) for c in report["imo"]["criteria"]]

@@ -72,3 +72,21 @@ def test_readme_captive_command_gives_the_reports_plan(capsys, tmp_path):
     assert len(written) == len(report) == 82
     for column in ("beta_deg", "r_prime", "delta_deg", "X_prime", "Y_prime", "N_prime"):
         np.testing.assert_allclose(written[column].to_numpy(), report[column].to_numpy(), rtol=1e-12, equal_nan=True)
+
+
+def test_a_report_without_measured_data_ends_with_one_warning(capsys, monkeypatch, tmp_path):
+    """The last line of `mmguq report` without MARIN data names MMGUQ_DATA and --free-running."""
+    from types import SimpleNamespace
+
+    import reports.main_job as job
+
+    inputs = job.read_inputs(job.ReportConfig.quick(), free_running=tmp_path)  # an empty folder: no runs
+    assert inputs.marin == {} and inputs.marin_missing == list(job.MARIN_RUNS)
+    fake = {"files": [], "wall_s": 1.0, "index": tmp_path / "README.md", "results": SimpleNamespace(inputs=inputs)}
+    monkeypatch.setattr(job, "run_report", lambda *a, **k: fake)
+    monkeypatch.setattr(job, "read_inputs", lambda *a, **k: inputs)
+    code = main(["report", "--quick", "--out", str(tmp_path / "r"), "--no-progress"])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code == 0
+    assert err[-1].startswith("mmguq: warning: the validation against measured runs was skipped")
+    assert "MMGUQ_DATA" in err[-1] and "--free-running" in err[-1] and str(tmp_path) in err[-1]
