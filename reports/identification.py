@@ -197,8 +197,8 @@ def coverage_sentence(methods: pd.DataFrame, coefficients: pd.DataFrame) -> str:
         if not n:
             continue
         low = int(binom.ppf(0.025, n, 0.95))  # fewer than this, by chance, in 2.5 % of repetitions
-        verdict = "as calibrated intervals would" if k >= low else "too few: its intervals are too narrow"
-        parts.append(f"{METHOD_NAMES[r.method]} {k} of {n} (calibrated intervals: {low} or more by chance; {verdict})")
+        verdict = "consistent with calibrated intervals" if k >= low else "too few: its intervals are too narrow"
+        parts.append(f"{METHOD_NAMES[r.method]} {k} of {n} ({verdict}, which hold {low} or more in 97.5 % of repetitions)")
     if not parts:
         return ""
     return ("A calibrated 95 % interval holds the truth for 95 % of the coefficients on average. The intervals hold "
