@@ -180,6 +180,9 @@ def test_validation_measured_values_are_mmgs_indices_of_the_marin_files(quick):
                 expected = float(idx.overshoot_deg.sel(overshoot=int(r.index.split("_")[1]))[0])
             else:
                 expected = float(idx[r.index][0])
+            if np.isnan(expected):  # a steady turn the run never reaches (mmg.indices): not reached in both
+                assert np.isnan(r.measured), (run, r.index)
+                continue
             assert r.measured == pytest.approx(expected, rel=1e-9), (run, r.index)
     imo = pd.read_csv(out / "validation_imo.csv")
     assert set(imo["source"]) == {"truth", "lsq", "svm", "ann", "MARIN"}
