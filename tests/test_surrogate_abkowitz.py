@@ -23,7 +23,9 @@ from surrogate.ann import _hull_grid
 from surrogate.cli import main as cli_main
 from surrogate.solvers import LeastSquaresSolver
 
-MANOEUVRES = (Turning(35), Turning(-35), ZigZag(20, 20), ZigZag(20, 20, first="port"))
+# the turns to 540 deg, as the design was built (Turning's default is now 720 deg, for the steady turn)
+MANOEUVRES = (Turning(35, until_heading_deg=540.0), Turning(-35, until_heading_deg=540.0), ZigZag(20, 20),
+              ZigZag(20, 20, first="port"))
 TURN_TOLERANCE = 0.02  # relative, advance / transfer / tactical diameter
 OVERSHOOT_TOLERANCE = 1.0  # deg, first and second overshoot
 SVM_OPTIONS = dict(C=10.0, epsilon=0.01, max_iter=100_000)
