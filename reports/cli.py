@@ -595,7 +595,8 @@ class DefaultsHelpFormatter(argparse.HelpFormatter):
 
     def _get_help_string(self, action):
         text = action.help or ""
-        if "default" in text or action.default in (None, False, argparse.SUPPRESS) or action.required:
+        if "default" in text or action.default is None or action.default is False or action.required \
+                or action.default == argparse.SUPPRESS:
             return text
         if action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE):
             return text + " (default: %(default)s)"
@@ -701,7 +702,7 @@ def build_parser() -> argparse.ArgumentParser:
     v.add_argument("--noise", default="0", help="relative noise per channel, e.g. 0.02 or 2%%")
     v.add_argument("--noise-abs", default="0", help="absolute noise per channel (Prime II units)")
     v.add_argument("--discrepancy", type=float, default=0.0, help="amplitude of model-form terms outside the MMG polynomials")
-    v.add_argument("--negative", choices=("mirrored", "computed"), default=None, help="add negative angles")
+    v.add_argument("--negative", choices=("mirrored", "computed"), default=None, help="add negative angles (default: none; mmguq report uses mirrored)")
     v.add_argument("--seed", type=int, default=1, help="seed of the measurement noise")
     v.add_argument("--plan", default=None,
                    help="test plan: a named plan (paper, paper-positive) or a plan CSV (e.g. from mmguq design)")
@@ -713,7 +714,7 @@ def build_parser() -> argparse.ArgumentParser:
     h.set_defaults(func=cmd_captive_hmri)
 
     de = sub.add_parser("design", help="captive-test design: the fewest conditions for target confidence bands")
-    de.add_argument("--ship", default="kvlcc2-l7")
+    de.add_argument("--ship", default="kvlcc2-l7", help=_ship_help())
     de.add_argument("--coefficients", default=None, help="prior coefficient set the design linearises about")
     de.add_argument("--target", required=True,
                     help="95 %% half-widths, e.g. tactical_diameter_lpp=0.03,overshoot_20_1_deg=0.5")
@@ -723,7 +724,7 @@ def build_parser() -> argparse.ArgumentParser:
     de.add_argument("--plan", default=None, help="evaluate this plan (name or CSV) instead of designing one")
     de.add_argument("--max-conditions", type=int, default=82, help="budget: conditions at most (default 82)")
     de.add_argument("--out", type=Path, default=None, help="write the plan CSV (for mmguq captive virtual --plan)")
-    de.add_argument("--json", action="store_true")
+    de.add_argument("--json", action="store_true", help="print one JSON object instead of tables")
     de.set_defaults(func=cmd_design)
 
     from surrogate.cli import add_identify_parser
