@@ -31,7 +31,15 @@ def save_figure(fig, path) -> None:
 
 
 def plot_trajectory(traj, path, measured=None, max_samples: int = 50) -> None:
-    """Track (x/Lpp against y/Lpp) and heading against time; ``measured`` overlays a measured run."""
+    """Track (x/Lpp against y/Lpp) and heading against time; ``measured`` overlays a measured run.
+
+    One turning run is drawn by :func:`reports.manoeuvre_plots.plot_turning` (approach frame, a measured run
+    clipped at the end of the simulated turn); several samples as they are."""
+    if traj.sizes["sample"] == 1 and traj.attrs.get("manoeuvre") == "turning":
+        from reports.manoeuvre_plots import plot_turning
+
+        plot_turning(traj, path, measured=measured)
+        return
     plt = pyplot()
     L = float(traj.attrs["Lpp"])
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))

@@ -14,6 +14,7 @@ import argparse
 import json
 import math
 import sys
+import threading
 import time
 import warnings
 from pathlib import Path
@@ -90,6 +91,9 @@ def _finite(x):
     return float(x) if x is not None and math.isfinite(float(x)) else None
 
 
+PROGRESS_AFTER_S = 1.0
+"""A fit still running after this long gets a progress line on stderr (and its time when done)."""
+
 PLAUSIBLE = {"x_H": (-0.5, 0.0)}
 """Physically plausible ranges: x'_H is where the hull force the rudder induces acts, between the aft
 perpendicular (x' = -0.5) and midship (Y&Y 2015: -0.464 for KVLCC2)."""
@@ -107,7 +111,7 @@ def plausibility_warnings(est, args, options: dict) -> list[str]:
             continue
         text = (f"{name} = {value:.3f} is outside the physically plausible range [{low:g}, {high:g}] "
                 f"(prior {est.coefficient_set_}: {prior:.3f})")
-        if options.get("rudder_force") == "rudder_axes":
+        if getattr(est, "rudder_force", options.get("rudder_force")) == "rudder_axes":
             from surrogate.identify import identify
 
             try:
@@ -131,12 +135,24 @@ def run_identify(args) -> int:
     work = {"lsq": "least squares through the regression sequence",
             "svm": "SVR: C and epsilon by cross-validation, then the bootstrap refits (typically 10-20 s)",
             "ann": "ANN ensemble: training each member, then least squares on its predictions (typically 10-20 s)"}
-    print(f"identifying {args.data} by {work[args.method]} ...", file=sys.stderr, flush=True)
+    # a progress line only for a fit that takes a while (SVM, ANN): bad input fails first, with its one error line
+    started = threading.Event()
+
+    def announce():
+        started.set()
+        print(f"identifying {args.data} by {work[args.method]} ...", file=sys.stderr, flush=True)
+
+    timer = threading.Timer(PROGRESS_AFTER_S, announce)
     start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        est = identify(args.data, method=args.method, seed=args.seed, **options)
-    print(f"identified in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
+    timer.start()
+    try:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            est = identify(args.data, method=args.method, seed=args.seed, **options)
+    finally:
+        timer.cancel()
+    if started.is_set():
+        print(f"identified in {time.perf_counter() - start:.1f} s", file=sys.stderr, flush=True)
     for w in caught:
         print(f"mmguq: warning: {w.message}", file=sys.stderr)
     for line in plausibility_warnings(est, args, options):

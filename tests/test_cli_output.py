@@ -43,9 +43,12 @@ def _have_hmri():
 
 
 @pytest.mark.skipif(not _have_hmri(), reason="HMRI captive data not found (set MMGUQ_DATA)")
-def test_identify_hmri_reports_progress_and_an_implausible_x_H(capsys):
+def test_identify_hmri_reports_progress_and_an_implausible_x_H(capsys, monkeypatch):
     import json
 
+    import surrogate.cli
+
+    monkeypatch.setattr(surrogate.cli, "PROGRESS_AFTER_S", 0.0)  # the progress line is for fits over a second
     code = main(["identify", "hmri", "--json"])
     out, err = capsys.readouterr()
     assert code == 0
