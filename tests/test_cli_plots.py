@@ -22,7 +22,8 @@ def _synthetic(time, r, delta, attrs, u=1.0):
 
 
 def test_zigzag_plot_marks_the_heading_extremes_beyond_b(l7, tmp_path):
-    traj = simulate(l7, manoeuvre=ZigZag(20.0, first="port"), save_interval=0.05)
+    # every saved point an RK4 state (a 0.05 s step), so the raw samples' extremes are the reference
+    traj = simulate(l7, manoeuvre=ZigZag(20.0, first="port"), dt=0.05, save_interval=0.05)
     data = plots.plot_zigzag(traj, tmp_path / "zz.png")
     assert (tmp_path / "zz.png").stat().st_size > 0
     heading = np.degrees(traj["psi"].values[0])
@@ -102,8 +103,10 @@ def test_turning_plot_clips_the_measured_run_at_the_end_of_the_turn(l7, tmp_path
     m = data["measured"]
     psi = np.degrees(measured["psi"].values[0])
     assert psi.max() > 400  # the tail turns on past 360 deg
-    assert m["psi_deg"][-1] >= 360.0 and m["psi_deg"][-2] < 360.0
-    assert len(m["psi_deg"]) == int(np.argmax(psi >= 360.0)) + 1
+    end = float(np.max(np.abs(np.degrees(sim["psi"].values[0]))))  # the simulated turn's last saved heading
+    assert end >= 360.0
+    assert m["psi_deg"][-1] >= end and m["psi_deg"][-2] < end
+    assert len(m["psi_deg"]) == int(np.argmax(psi >= end)) + 1
 
 
 def test_cli_plots_and_negative_zigzag_angle(capsys, tmp_path):
