@@ -120,7 +120,7 @@ def growth_sentence(results, key: str, events: pd.DataFrame) -> tuple[str, dict]
         beyond = (f" (reversal {k + 1} comes at t = {t_rev[k]:.0f} s on average, after the end of the heading's time grid "
                   f"at {grid_end:.0f} s, so the heading's spread there is not computed; the reversal's own time and the "
                   "overshoots are in the table below, from the indices of every run)")
-    text = (f"Over the box, the heading's standard deviation at the mean reversal times (t = "
+    text = ("Over the box, the heading's standard deviation at the mean reversal times (t = "
             + ", ".join(f"{t:.0f}" for t in t_rev[within]) + " s) is " + ", ".join(f"{s:.2f}" for s in sd_psi[within])
             + " deg" + beyond
             + ": it " + ("grows after each reversal" if grows else "does not grow monotonically from reversal to reversal") + ". ")
@@ -140,7 +140,7 @@ def growth_sentence(results, key: str, events: pd.DataFrame) -> tuple[str, dict]
         early = drivers(sob, "psi_deg", 0.0, t_rev[0])
         late = drivers(sob, "psi_deg", 0.5 * end, end)
         facts["early_drivers"], facts["late_drivers"] = early, late
-        text += (f"What drives it (time-averaged total-order indices of the heading): up to the first reversal "
+        text += ("What drives it (time-averaged total-order indices of the heading): up to the first reversal "
                  + names([f"{code(p)} ({v:.2f})" for p, v in early.head(3).items()])
                  + f"; in the second half of the run (t > {0.5 * end:.0f} s) "
                  + names([f"{code(p)} ({v:.2f})" for p, v in late.head(3).items()]) + ".")
@@ -297,7 +297,7 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                          for _, r in ev.iterrows()], ["space", "event", "quantity", "mean", "std", "95 % interval"]), ""]
         if key == "zigzag_20" and "late_drivers" in facts:
             late = facts["late_drivers"]
-            headline = (f"20/20 heading std at the reversals: " + ", ".join(f"{s:.2f}" for s in facts["heading_std_at_reversals"])
+            headline = ("20/20 heading std at the reversals: " + ", ".join(f"{s:.2f}" for s in facts["heading_std_at_reversals"])
                         + f" deg; late-run drivers {names([code(p) for p in late.head(3).index])}.")
     lines += ["Tables: [`zigzag_bands.csv`](zigzag_bands.csv) (percentiles, mean and variance of psi and r against time), "
               "[`zigzag_st_series.csv`](zigzag_st_series.csv) (time-resolved S_T and S_1), "

@@ -10,7 +10,7 @@ import pytest
 import mmg
 from mmg.abkowitz import (
     ABKOWITZ_N, ABKOWITZ_TERMS, ABKOWITZ_X, ABKOWITZ_Y, ASYMMETRY_TERMS, AbkowitzForces, abkowitz_forces,
-    abkowitz_grid_plan, abkowitz_plan_along_runs, regressors, term_powers,
+    abkowitz_grid_plan, abkowitz_plan_along_runs, term_powers,
 )
 from mmg.captive import validate
 from mmg.coefficients import Coefficients
