@@ -99,8 +99,10 @@ def figure(holdout: Holdout, path: Path) -> None:
         ax.set_ylabel(f"index [{unit}]")
         ax.set_ylim(bottom=0)
         ax.grid(axis="y", alpha=0.3)
-    axes[0][0].legend(fontsize=7, loc="upper left")
-    fig.suptitle(f"Held-out predictions of {holdout.n_runs} free-running runs (linearised leave-one-out)", fontsize=10)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, fontsize=7, loc="upper center", ncol=4, bbox_to_anchor=(0.5, 0.95))
+    fig.suptitle(f"Held-out predictions of {holdout.n_runs} free-running runs (linearised leave-one-out)", fontsize=10,
+                 y=1.02)
     save_figure(fig, path)
 
 
