@@ -36,14 +36,18 @@ import mmg
 from mmg.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir
 from mmg.freerunning import MARIN_SCALE, read_marin, read_run
 from surrogate.index_fit import (
-    FITTED, CaptivePrior, captive_prior, leave_one_out, predict_targets, summarise, target_of,
+    FITTED, CaptivePrior, captive_prior, leave_one_out, predict_targets, summarise,
 )
 
 
-def measured_targets():
-    runs = {n: read_marin(n, model_scale=True, scale=MARIN_SCALE) for n in MARIN_RUNS}
-    runs.update({n: read_run(n) for n in HSVA_RUNS})
-    return [target_of(run, name) for name, run in runs.items()]
+def measured_targets(ship):
+    """Every MARIN and HSVA run as an index-fit target; all 13 are needed."""
+    from reports.holdout import available_runs
+
+    targets, missing = available_runs(ship)
+    if missing:
+        raise FileNotFoundError(f"measured runs {', '.join(missing)} not found under {data_dir()} (set MMGUQ_DATA)")
+    return targets
 
 
 def source_priors(ship, quick: bool, seed: int) -> dict[str, CaptivePrior]:
@@ -114,7 +118,7 @@ def main(argv=None) -> int:
         return 2
     started = time.perf_counter()
     ship = mmg.load_ship("kvlcc2-l7")
-    targets = measured_targets()
+    targets = measured_targets(ship)
     n_samples = 40 if args.quick else args.samples
     results, rows_all = {}, {}
     hmri = captive_prior("hmri", ship).extended(FITTED).subset(FITTED)

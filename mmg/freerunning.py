@@ -473,8 +473,10 @@ def find_run(name: str, folders=None) -> Path:
         if c.is_file():
             return c
     looked = ", ".join(str(f) for f in folders) or str(data_dir())
-    raise FileNotFoundError(f"free-running run {name!r} not found (looked in {looked}; names: "
-                            f"{', '.join(MARIN_RUNS + HSVA_RUNS)}, or a file)")
+    present = sorted(p.name for f in folders for p in f.glob("*") if p.suffix.lower() in (".csv", ".dat"))
+    raise FileNotFoundError(f"free-running run {name!r} not found (looked in {looked}"
+                            + (f", which has: {', '.join(present)}" if folders else "")
+                            + f"; names: {', '.join(MARIN_RUNS + HSVA_RUNS)}, or a file)")
 
 
 def read_run_for(name: str, Lpp: float, folders=None) -> xr.Dataset:

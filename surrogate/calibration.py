@@ -870,33 +870,11 @@ def write_calibrated_set(path, result: CalibrationResult, *, name: str, descript
     return coeffile.write(path, cf)
 
 
-def _resolve_run(directory: Path, name: str) -> Path:
-    """A run named ``tc_35`` (MARIN file in ``directory``) or a file name in ``directory`` (``.csv``, ``.dat``)."""
-    candidates = [directory / name, directory / f"MARIN_FREE_KVLCC2_{name}_m.dat", directory / f"{name}.csv"]
-    for c in candidates:
-        if c.is_file():
-            return c
-    available = sorted(p.name for p in directory.glob("*") if p.suffix.lower() in (".csv", ".dat"))
-    raise FileNotFoundError(f"free-running run {name!r} not found in {directory} (looked for "
-                            f"{', '.join(c.name for c in candidates)}; the folder has: {', '.join(available) or 'nothing'})")
-
-
 def read_runs(directory, names, ship: Ship) -> list[xr.Dataset]:
-    """Measured runs by name from ``directory``: MARIN files at the ship's scale, CSV runs as they are."""
-    from mmg.freerunning import MARIN_SCALE, read_csv_run, read_marin
+    """Measured runs by name or file from ``directory``, at the ship's scale (:func:`mmg.freerunning.read_run_for`)."""
+    from mmg.freerunning import read_run_for
 
-    directory = Path(directory)
-    if not directory.is_dir():
-        raise FileNotFoundError(f"free-running data folder {directory} does not exist")
-    out = []
-    for name in names:
-        path = _resolve_run(directory, name)
-        if path.suffix.lower() == ".csv":
-            out.append(read_csv_run(path))
-        else:
-            model = ship.particulars.scale < 0.5
-            out.append(read_marin(path, model_scale=model, scale=MARIN_SCALE))
-    return out
+    return [read_run_for(name, ship.particulars.Lpp, [directory]) for name in names]
 
 
 def run_calibration(free_running_dir, fit_runs, predict_runs, parameters=None, out=None, seed: int | None = 1, *,

@@ -178,6 +178,12 @@ class CaptivePrior:
     def mean(self) -> np.ndarray:
         return np.array([self.base.column(n)[0] for n in self.names])
 
+    def sample(self, n: int, seed: int) -> Coefficients:
+        """``n`` seeded draws from the prior (a full coefficient batch); without names, the base repeated."""
+        rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
+        theta = self.mean + rng.standard_normal((int(n), len(self.names))) @ _whitening(self).T
+        return self.base.repeat(int(n)).replace(**{n_: theta[:, j] for j, n_ in enumerate(self.names)})
+
     def subset(self, names) -> "CaptivePrior":
         """The marginal prior of ``names`` (the others stay at their values); unknown names are ignored."""
         keep = [self.names.index(n) for n in names if n in self.names]
@@ -441,11 +447,7 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
         procedures = fit.procedures if procedures is None else procedures
         discrepancy, dof = fit.discrepancy if discrepancy is None else discrepancy, fit.dof if dof is None else dof
     else:
-        point = prior.base
-        rng = np.random.default_rng(np.random.SeedSequence(int(seed)))
-        chol = _whitening(prior)
-        theta = prior.mean + rng.standard_normal((n_samples, len(prior.names))) @ chol.T
-        draws = prior.base.repeat(n_samples).replace(**{n: theta[:, j] for j, n in enumerate(prior.names)})
+        point, draws = prior.base, prior.sample(n_samples, seed)
     batch = Coefficients.concat([point, draws])
     values, diverged = simulate_indices(ship, batch, targets, procedures)
     kinds = observation_kinds(targets)
@@ -558,8 +560,7 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
         "seed": int(seed), "fitted_directions": int(fit.directions.shape[1]),
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy_dof": {k: float(v) for k, v in fit.dof.items()},
-        "procedures": {f: {"heading_offset_deg": p.heading_offset_deg, "reversal_delay_s": p.reversal_delay_s,
-                           "n_reversals": p.n_reversals, "source": p.source} for f, p in fit.procedures.items()},
+        "procedures": {f: vars(p) for f, p in fit.procedures.items()},
         "notes": list(fit.notes),
     }
     return coeffile.CoefficientFile(
