@@ -15,6 +15,7 @@ import numpy as np
 import pandas as pd
 
 import mmg
+from reports.config import METHOD_NAMES
 from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.manoeuvre_plots import clip_to_turn
@@ -239,8 +240,6 @@ def _histogram_figure(results, path: Path, intervals: pd.DataFrame) -> None:
 
 def write(results, out: Path) -> tuple[list[Path], str]:
     """Write ``bands.md`` with its figures and CSV tables; returns (files, headline)."""
-    from reports.main_job import METHOD_NAMES
-
     files = []
     intervals = interval_table(results)
     bands = band_table(results)

@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.config import METHOD_NAMES
 from reports.figures import pyplot, save_figure
 from reports.markdown import code, fixed, image, number, percent, table, write_csv, write_text
 
@@ -188,8 +189,6 @@ def coverage_sentence(methods: pd.DataFrame, coefficients: pd.DataFrame) -> str:
     """How often each method's 95 % intervals hold the truth, against what honest intervals would give."""
     from scipy.stats import binom
 
-    from reports.main_job import METHOD_NAMES
-
     parts = []
     for r in methods.itertuples():
         c = coefficients[(coefficients.method == r.method) & coefficients["reference_inside_95"].notna()]
@@ -207,8 +206,6 @@ def coverage_sentence(methods: pd.DataFrame, coefficients: pd.DataFrame) -> str:
 
 def write(results, out: Path) -> tuple[list[Path], str]:
     """Write ``identification.md`` with its figures and CSV tables; returns (files, headline)."""
-    from reports.main_job import METHOD_NAMES
-
     coefficients = coefficient_table(results)
     indices = index_values(results)
     methods = method_table(results, coefficients, indices)

@@ -42,34 +42,17 @@ from mmg.indices import STEADY_RUN_DEG
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
 from mmg.virtual_tank import MeasurementModel
+from reports.config import MANOEUVRES, METHOD_NAMES, METHODS
 from reports.markdown import write_text
 from reports.provenance import Provenance
 from reports.spaces import full_set, group_order, reordered, uncertainty_space
 
 # --- what the job computes -------------------------------------------------------------------
 
-MANOEUVRES = {
-    "turning_35": "35 deg turning circle to starboard",
-    "zigzag_10": "10/10 zig-zag, first rudder to starboard",
-    "zigzag_20": "20/20 zig-zag, first rudder to starboard",
-}
-"""The manoeuvres of the UQ studies (key: description)."""
-
-VALIDATION_RUNS = {
-    # MARIN run (SIMMAN rudder sign: positive to port) -> the MMG manoeuvre it is
-    "tc_-35": "turning_35",
-    "tc_35": "turning_-35",
-    "zz_-20": "zigzag_20",
-    "zz_20": "zigzag_20_port",
-}
-
 QUICK_PARAMETERS = ("Y_v", "Y_r", "N_v", "N_r", "a_H", "x_H", "t_R", "l_R", "f_alpha", "epsilon",
                     "gamma_R_minus", "gamma_R_plus")
 """The coefficients the quick budget varies: the linear hull derivatives, the rudder's
 interaction and inflow coefficients (with the Sakamoto et al. set Y'v, a_H, gamma_R)."""
-
-METHODS = ("lsq", "svm", "ann")
-METHOD_NAMES = {"lsq": "least squares", "svm": "SVM", "ann": "ANN"}
 
 
 def manoeuvre(key: str) -> Manoeuvre:

@@ -16,6 +16,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.config import MANOEUVRES
 from reports.figures import pyplot, save_figure
 from reports.markdown import code, fixed, image, names, number, table, with_interval, write_csv, write_text
 
@@ -276,8 +277,6 @@ def _group_figure(results, path: Path) -> None:
 
 def write(results, out: Path) -> tuple[list[Path], str]:
     """Write ``sensitivity.md`` with its figures and CSV tables; returns (files, headline)."""
-    from reports.main_job import MANOEUVRES
-
     cfg = results.config
     sobol = results.sobol
     files = []

@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 import mmg
+from reports.config import METHOD_NAMES, VALIDATION_RUNS
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.holdout import validation_section
 from reports.manoeuvre_plots import clip_to_turn
@@ -60,8 +61,6 @@ def measured_indices(results) -> dict[str, pd.Series]:
 
 def index_table(results) -> pd.DataFrame:
     """Per run and index: measured, each source's simulated value, the least-squares Monte Carlo interval."""
-    from reports.main_job import VALIDATION_RUNS
-
     measured = measured_indices(results)
     rows = []
     intervals = {"tc_-35": results.mc_turning.get("lsq"), "zz_-20": results.mc_zigzag.get(("zigzag_20", "lsq"))}
@@ -115,8 +114,6 @@ def _measured_text(r, digits: int, results) -> str:
 
 
 def _name(source) -> str:
-    from reports.main_job import METHOD_NAMES
-
     return METHOD_NAMES.get(str(source), str(source))
 
 
@@ -175,8 +172,6 @@ def _zigzag_figure(results, path: Path) -> None:
 
 def write(results, out: Path) -> tuple[list[Path], str]:
     """Write ``validation.md`` with its figures and CSV tables; returns (files, headline)."""
-    from reports.main_job import METHOD_NAMES
-
     indices = index_table(results)
     imo = imo_table(results)
     files = [write_csv(indices, out / "validation_indices.csv"), write_csv(imo, out / "validation_imo.csv")]

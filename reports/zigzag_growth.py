@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.config import MANOEUVRES
 from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.markdown import code, fixed, image, names, table, write_csv, write_text
@@ -249,8 +250,6 @@ def _figure(results, key: str, text: str, measured, path: Path, events: pd.DataF
 
 def write(results, out: Path) -> tuple[list[Path], str]:
     """Write ``zigzag_growth.md`` with its figures and CSV tables; returns (files, headline)."""
-    from reports.main_job import MANOEUVRES
-
     bands = band_table(results)
     st = st_series_table(results)
     events = event_table(results)

@@ -10,8 +10,9 @@ import xarray as xr
 
 import mmg
 from reports.cli import main
+from reports.config import MANOEUVRES
+from reports.main_job import QUICK_PARAMETERS, ReportConfig
 from reports.markdown import number
-from reports.main_job import MANOEUVRES, QUICK_PARAMETERS, ReportConfig
 from reports.sensitivity import SAKAMOTO, sakamoto_check
 
 REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validation", "design")
