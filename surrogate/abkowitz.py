@@ -28,29 +28,23 @@ The identifiers take this design with ``model="abkowitz"``
 (:class:`~surrogate.LeastSquares`, :class:`~surrogate.SVM`, :class:`~surrogate.ANN`):
 :func:`abkowitz_row_groups` gives their row group, :func:`abkowitz_sequence` their regressions
 and the names to report, and everything else (solvers, covariance propagation, bootstrap, the
-ANN's ensemble and second step) is the MMG identification's. :class:`AbkowitzIdentifier` is the
-earlier interface to the least-squares and SVR cases.
+ANN's ensemble and second step) is the MMG identification's.
 """
 
 from __future__ import annotations
 
 import numpy as np
 import pandas as pd
-from sklearn.base import BaseEstimator
-from sklearn.exceptions import NotFittedError
 
 from mmg.abkowitz import ABKOWITZ_TERMS, FORCES, regressors, terms_of
-from mmg.coefficients import ADDED_MASS, Coefficients
+from mmg.coefficients import ADDED_MASS
 from surrogate.errors import CaptiveDataError
 from surrogate.frame import GROUP_COLUMNS, RowGroup, finite_column, kinds_of, origin_mask
-from surrogate.pipeline import PipelineFit, StageFit
-from surrogate.solvers import identifiability_problem, raise_unidentifiable
 from surrogate.stages import INERTIA_MODES, Regression, Sequence
 
 TOWED_TESTS = ("drift", "yaw", "yaw_drift", "rudder", "drift_rudder")
 CHANNELS = ("X_prime", "Y_prime", "N_prime")
 RPS_TOLERANCE = 1e-3
-METHODS = ("lsq", "svr")
 _EQUATIONS = {"X": "paper Eq. 9", "Y": "paper Eq. 10", "N": "paper Eq. 11"}
 
 
@@ -120,11 +114,6 @@ def abkowitz_row_groups(
     return {"abkowitz": group}, notes
 
 
-def abkowitz_groups(frame: pd.DataFrame, reference_speed: float, tests=TOWED_TESTS, source: str = "captive data") -> dict[str, RowGroup]:
-    """``{"abkowitz": RowGroup}`` of the towed rows (:func:`abkowitz_row_groups` without its notes)."""
-    return abkowitz_row_groups(frame, reference_speed, tests=tests, source=source)[0]
-
-
 def abkowitz_design(d: dict, names) -> np.ndarray:
     """(U0/U)^2 times the monomials of ``names`` in the U0-normalised variables of each row."""
     ratio = d["U"]
@@ -169,101 +158,3 @@ def abkowitz_sequence(terms=None, inertia: str = "exact") -> Sequence:
     regs = tuple(abkowitz_regressions(ABKOWITZ_TERMS if terms is None else tuple(terms), inertia))
     reported = tuple(n for r in regs for n in r.coefficients)
     return Sequence("abkowitz", regs, reported, reported + tuple(ADDED_MASS), shares_prior_names=False)
-
-
-def fit_regressions(groups: dict, regressions: list[Regression], solver, constants: dict) -> PipelineFit:
-    """:func:`surrogate.pipeline.run_regressions` for regressions that need no earlier results, without its
-    handling of absent tests and known noise.
-
-    The same steps (design, target, the identifiability check of :mod:`surrogate.solvers`, solve),
-    with the rank check on the R of a QR factorisation of the design, which has the design's null
-    space and column norms in a square matrix.
-    """
-    fit = PipelineFit(raw={}, constants=dict(constants))
-    problems = []
-    for reg in regressions:
-        group = groups[reg.group]
-        A = reg.design(group.data, fit.known)
-        R = np.linalg.qr(A, mode="r") if A.shape[0] > A.shape[1] else A
-        problem = identifiability_problem(R, reg.coefficients, reg.regressors, reg.name, reg.equation, reg.group,
-                                          group.tests, reg.hint)
-        if problem:
-            problems.append(problem)
-    raise_unidentifiable(problems)
-    for reg in regressions:
-        group = groups[reg.group]
-        A = reg.design(group.data, fit.known)
-        y = reg.target(group.data, fit.known)
-        stage = StageFit(reg, group, solver.solve(A, y), A, y)
-        fit.stages.append(stage)
-        fit.raw.update({n: float(v) for n, v in zip(reg.coefficients, stage.coef)})
-    return fit
-
-
-class AbkowitzIdentifier(BaseEstimator):
-    """Abkowitz terms from a captive frame by least squares (``method="lsq"``) or linear SVR (``"svr"``).
-
-    The earlier interface: :class:`~surrogate.LeastSquares` or :class:`~surrogate.SVM` (without
-    its bootstrap) with ``model="abkowitz"``, which do the work and also give the SVR a
-    bootstrap, and the ANN (:class:`~surrogate.ANN`) the same design.
-
-    ``ship``: the ship tested (m', x'_G where the frame's attrs lack ``mass_prime``/``x_G_prime``;
-    its added masses go with the set); ``reference_speed``: U0 of the expansion [m/s] (default
-    the ship's U0); ``terms``: which terms to identify (default all of Eqs. 9-11); ``inertia`` as
-    in :class:`surrogate.least_squares.LeastSquares`; ``added_mass``: ``"given"`` (the ship's set)
-    or ``"empirical"`` (:func:`mmg.empirical.added_masses`, Zhou et al.).
-
-    After ``fit``: ``coefficients_`` (Series), ``covariance_`` (least squares: propagated from the
-    residuals as :class:`~surrogate.LeastSquares` does, the three channels correlated through
-    their common rows; SVR: None), ``std_``, ``stages_`` (rows, condition number, residual RMS per
-    regression), ``vif_``, ``rps_`` (the propeller rps of the rows: the set holds only there),
-    ``reference_speed_``, ``estimator_`` (the fitted identifier).
-    """
-
-    def __init__(self, method="lsq", ship=None, reference_speed=None, terms=ABKOWITZ_TERMS, inertia="exact",
-                 added_mass="given", C=100.0, epsilon=0.001):
-        self.method = method
-        self.ship = ship
-        self.reference_speed = reference_speed
-        self.terms = terms
-        self.inertia = inertia
-        self.added_mass = added_mass
-        self.C = C
-        self.epsilon = epsilon
-
-    def _estimator(self):
-        from surrogate.least_squares import LeastSquares
-        from surrogate.svm import SVM
-
-        if self.added_mass not in ("given", "empirical"):
-            raise ValueError(f"added_mass must be 'given' or 'empirical', got {self.added_mass!r}")
-        options = dict(model="abkowitz", ship=self.ship, reference_speed=self.reference_speed, terms=tuple(self.terms),
-                       inertia=self.inertia, added_mass="zhou" if self.added_mass == "empirical" else "given")
-        if self.method == "lsq":
-            return LeastSquares(**options)
-        if self.method == "svr":
-            return SVM(C=self.C, epsilon=self.epsilon, n_bootstrap=0, tol=1e-5, max_iter=200_000, **options)
-        raise ValueError(f"method must be one of {METHODS}, got {self.method!r}")
-
-    def fit(self, X, y=None):
-        """Identify the Abkowitz terms from the captive frame ``X`` (``y`` is ignored)."""
-        est = self._estimator().fit(X)
-        self.estimator_ = est
-        self.coefficients_ = est.coefficients_.rename(f"abkowitz-{self.method}")
-        if self.method == "lsq":
-            self.covariance_, self.std_ = est.covariance_, est.std_
-        else:
-            self.covariance_, self.std_ = None, None
-        self.stages_ = est.stages_
-        self.vif_ = est.vif_
-        self.added_masses_ = {n: float(est.prior_[n]) for n in ADDED_MASS}
-        self.rps_ = est.rps_
-        self.reference_speed_ = est.reference_speed_
-        self.ship_ = est.prior_ship_
-        return self
-
-    def to_coefficients(self) -> Coefficients:
-        """The identified set, a batch of one: the terms and m'_x, m'_y, J'_z, for ``force_model=abkowitz_forces``."""
-        if not hasattr(self, "coefficients_"):
-            raise NotFittedError("this AbkowitzIdentifier is not fitted yet: call fit(captive_frame) first")
-        return self.estimator_.to_coefficient_set()

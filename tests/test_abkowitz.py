@@ -18,7 +18,7 @@ from mmg.dynamics import RigidBody
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Turning, ZigZag
 from mmg.virtual_tank import virtual_captive_test
-from surrogate.abkowitz import AbkowitzIdentifier
+from surrogate import SVM, LeastSquares
 from surrogate.errors import CaptiveDataError
 
 MANOEUVRES = (Turning(35), Turning(-35), ZigZag(20, 20), ZigZag(20, 20, first="port"))
@@ -99,17 +99,17 @@ def test_identification_recovers_a_known_abkowitz_set(l7):
     plan = abkowitz_grid_plan(l7, speed_ratios=(0.4, 0.55, 0.7, 0.85, 1.0), betas_deg=(-12, -6, 0, 6, 12),
                               r_primes=(-0.5, -0.25, 0, 0.25, 0.5), rudders_deg=(-30, -10, 0, 10, 30))
     frame = _abkowitz_frame(l7, coef, plan)
-    est = AbkowitzIdentifier(ship=l7).fit(frame)
+    est = LeastSquares(model="abkowitz", ship=l7).fit(frame)
     np.testing.assert_allclose(est.coefficients_[list(ABKOWITZ_TERMS)].to_numpy(), list(true.values()), atol=1e-9)
     assert (est.stages_["residual_rms"] < 1e-10).all()
     # the linear SVR through the same regressions: the same forces (the tube and the penalty let
     # strongly collinear terms trade off, so the forces, not each coefficient, are compared)
-    svr = AbkowitzIdentifier(method="svr", ship=l7, C=100.0, epsilon=0.005).fit(frame)
+    svr = SVM(model="abkowitz", ship=l7, C=100.0, epsilon=0.005, n_bootstrap=0, tol=1e-5, max_iter=200_000).fit(frame)
     for channel in ("X_prime", "Y_prime", "N_prime"):
         rms = float(np.sqrt(np.mean(frame[channel] ** 2)))
         assert svr.stages_.set_index("channel").loc[channel, "residual_rms"] < 0.01 * rms
     np.testing.assert_allclose(svr.coefficients_[["Y_v", "N_r", "Y_d"]], [true["Y_v"], true["N_r"], true["Y_d"]], atol=5e-3)
-    assert svr.covariance_ is None and est.covariance_.shape == (len(ABKOWITZ_TERMS),) * 2
+    assert svr.covariance_.isna().all().all() and est.covariance_.shape == (len(ABKOWITZ_TERMS),) * 2
 
 
 def test_rows_at_several_rps_are_refused(l7):
@@ -117,15 +117,15 @@ def test_rows_at_several_rps_are_refused(l7):
     frame = virtual_captive_test(l7, plan)
     frame.loc[0, "n_P_rps"] = 2 * frame.loc[0, "n_P_rps"]
     with pytest.raises(CaptiveDataError, match="one rps"):
-        AbkowitzIdentifier(ship=l7).fit(frame)
+        LeastSquares(model="abkowitz", ship=l7).fit(frame)
 
 
 def _indices_agree(ship, terms, seed=0):
     """Fit an Abkowitz set to MMG forces along the MMG manoeuvres; return the worst index discrepancies."""
     runs = [mmg.simulate(ship, manoeuvre=m) for m in MANOEUVRES]
     frame = virtual_captive_test(ship, abkowitz_plan_along_runs(ship, runs, seed=seed))
-    est = AbkowitzIdentifier(ship=ship, terms=terms).fit(frame)
-    coef = est.to_coefficients()
+    est = LeastSquares(model="abkowitz", ship=ship, terms=terms).fit(frame)
+    coef = est.to_coefficient_set()
     worst_turn, worst_overshoot = 0.0, 0.0
     for man, mmg_run in zip(MANOEUVRES, runs):
         abk_run = mmg.simulate(ship, coef, man, force_model=abkowitz_forces, n_P=est.rps_)

@@ -18,7 +18,7 @@ from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Turning, ZigZag
 from mmg.virtual_tank import virtual_captive_test
 from surrogate import ANN, SVM, CaptiveDataError, CaptiveKFold, LeastSquares, identify, read_identification
-from surrogate.abkowitz import AbkowitzIdentifier, abkowitz_regressions, abkowitz_row_groups, fit_regressions
+from surrogate.abkowitz import abkowitz_regressions, abkowitz_row_groups
 from surrogate.ann import _hull_grid
 from surrogate.cli import main as cli_main
 from surrogate.solvers import LeastSquaresSolver
@@ -75,19 +75,22 @@ def assert_reproduces_the_truth(ship, est, truth_runs):
 def test_least_squares_is_the_abkowitz_regression(symmetric_l7, frame, truth_runs):
     est = LeastSquares(model="abkowitz").fit(frame)
     assert list(est.coefficients_.index) == list(ABKOWITZ_TERMS)
-    # the earlier interface and the plain regression runner give the same terms
-    old = AbkowitzIdentifier(ship=symmetric_l7).fit(frame)
-    np.testing.assert_allclose(est.coefficients_.to_numpy(), old.coefficients_.to_numpy(), rtol=1e-12, atol=1e-15)
+    # the ship given or read from the frame's attrs: the same terms
+    given = LeastSquares(model="abkowitz", ship=symmetric_l7).fit(frame)
+    np.testing.assert_allclose(est.coefficients_.to_numpy(), given.coefficients_.to_numpy(), rtol=1e-12, atol=1e-15)
+    # each channel's plain least-squares solution of its design and target (numpy, not the identifier's solver)
     groups = abkowitz_row_groups(frame, symmetric_l7.particulars.U0)[0]
     constants = {"m": frame.attrs["mass_prime"], "x_G": frame.attrs["x_G_prime"]}
-    plain = fit_regressions(groups, abkowitz_regressions(), LeastSquaresSolver(), constants)
-    np.testing.assert_allclose(est.coefficients_.to_numpy(), [plain.raw[n] for n in ABKOWITZ_TERMS], rtol=1e-10,
-                               atol=1e-14)
-    # the covariance propagated through the sequence: per channel s^2 (A^T A)^-1 ...
-    for stage in plain.stages:
-        names = list(stage.regression.coefficients)
-        P = LeastSquaresSolver().projection(stage.A)
-        block = P @ P.T * float(stage.residual @ stage.residual) / stage.dof
+    for reg in abkowitz_regressions():
+        data = groups[reg.group].data
+        A, y = reg.design(data, constants), reg.target(data, constants)
+        names = list(reg.coefficients)
+        coef = np.linalg.lstsq(A, y, rcond=None)[0]
+        np.testing.assert_allclose(est.coefficients_[names].to_numpy(), coef, rtol=1e-10, atol=1e-14)
+        # the covariance propagated through the sequence: per channel s^2 (A^T A)^-1 ...
+        P = LeastSquaresSolver().projection(A)
+        residual = y - A @ coef
+        block = P @ P.T * float(residual @ residual) / (A.shape[0] - A.shape[1])
         np.testing.assert_allclose(est.covariance_.loc[names, names].to_numpy(), block, rtol=1e-8,
                                    atol=1e-12 * np.abs(block).max())
     # ... and the channels correlated through their common rows
