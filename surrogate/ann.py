@@ -40,7 +40,7 @@ import pandas as pd
 
 from surrogate.base import Identifier
 from surrogate.errors import AbsentTestWarning
-from surrogate.frame import CHANNELS, DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, KINEMATICS, SPEED_TOLERANCE, RowGroup
+from surrogate.frame import CHANNELS, KINEMATICS, RowGroup
 from surrogate.pipeline import run_regressions
 from surrogate.solvers import LeastSquaresSolver
 
@@ -302,37 +302,9 @@ class ANN(Identifier):
 
     method = "ann"
 
-    def __init__(self, hidden=(32,), n_members=8, optimizer="lbfgs", max_epochs=100, patience=10,
-                 learning_rate=1e-2, final_lr_ratio=1e-2, weight_decay=0.0, validation_fraction=0.2, grid_points=None,
-                 seed=1, device="cpu", ship=None,
-                 added_mass="given", inertia="exact", speed="design", speed_tolerance=SPEED_TOLERANCE,
-                 hull_tests=DEFAULT_HULL_TESTS, rudder_tests=DEFAULT_RUDDER_TESTS, origins=None,
-                 rudder_force="measured", absent_tests="prior", model="mmg", terms=None, reference_speed=None):
-        self.hidden = hidden
-        self.n_members = n_members
-        self.optimizer = optimizer
-        self.max_epochs = max_epochs
-        self.patience = patience
-        self.learning_rate = learning_rate
-        self.final_lr_ratio = final_lr_ratio
-        self.weight_decay = weight_decay
-        self.validation_fraction = validation_fraction
-        self.grid_points = grid_points
-        self.seed = seed
-        self.device = device
-        self.ship = ship
-        self.added_mass = added_mass
-        self.inertia = inertia
-        self.speed = speed
-        self.speed_tolerance = speed_tolerance
-        self.hull_tests = hull_tests
-        self.rudder_tests = rudder_tests
-        self.origins = origins
-        self.rudder_force = rudder_force
-        self.absent_tests = absent_tests
-        self.model = model
-        self.terms = terms
-        self.reference_speed = reference_speed
+    parameters = {"hidden": (32,), "n_members": 8, "optimizer": "lbfgs", "max_epochs": 100, "patience": 10,
+                  "learning_rate": 1e-2, "final_lr_ratio": 1e-2, "weight_decay": 0.0, "validation_fraction": 0.2,
+                  "grid_points": None, "seed": 1, "device": "cpu"}
 
     def _identify(self, groups, sequence, prior):
         regs = list(sequence.regressions)

@@ -35,6 +35,7 @@ and ``rps_``, ``reference_speed_`` say where the set holds (None for ``"mmg"``).
 
 from __future__ import annotations
 
+import inspect
 from dataclasses import replace
 
 import numpy as np
@@ -47,7 +48,7 @@ from mmg.coefficients import Coefficients
 from mmg.virtual_tank import MeasurementModel
 from surrogate.abkowitz import abkowitz_row_groups, abkowitz_sequence
 from surrogate.errors import CaptiveDataError
-from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, propeller_loadings, row_groups
+from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, SPEED_TOLERANCE, propeller_loadings, row_groups
 from surrogate.pipeline import PipelineFit
 from surrogate.prior import Prior, make_prior
 from surrogate.solvers import condition_number, variance_inflation
@@ -56,6 +57,13 @@ from surrogate.stages import Sequence, mmg_sequence
 FORCE_CHANNELS = ("X_prime", "Y_prime", "N_prime")
 PREDICTED = FORCE_CHANNELS + ("K_T",)
 MODELS = ("mmg", "abkowitz")
+COMMON_PARAMETERS = {
+    "ship": None, "added_mass": "given", "inertia": "exact", "speed": "design", "speed_tolerance": SPEED_TOLERANCE,
+    "hull_tests": DEFAULT_HULL_TESTS, "rudder_tests": DEFAULT_RUDDER_TESTS, "origins": None, "rudder_force": "measured",
+    "absent_tests": "prior", "model": "mmg", "terms": None, "reference_speed": None,
+}
+"""The constructor parameters (and defaults) every identifier takes after its own (documented in
+:class:`~surrogate.LeastSquares`)."""
 
 
 def noise_model(noise) -> MeasurementModel | None:
@@ -68,10 +76,41 @@ def noise_model(noise) -> MeasurementModel | None:
     return MeasurementModel(absolute=float(noise))
 
 
+def _constructor(defaults: dict):
+    """An ``__init__`` that only stores each parameter of ``defaults`` (name -> default), positional or by
+    keyword, and carries the explicit signature that scikit-learn's get_params, clone and repr read
+    (``inspect.signature`` takes a function's ``__signature__``)."""
+    kind = inspect.Parameter.POSITIONAL_OR_KEYWORD
+    signature = inspect.Signature([inspect.Parameter("self", kind)]
+                                  + [inspect.Parameter(n, kind, default=d) for n, d in defaults.items()])
+
+    def __init__(self, *args, **kwargs):
+        try:
+            bound = signature.bind(self, *args, **kwargs)
+        except TypeError as exc:
+            raise TypeError(f"{type(self).__name__}: {exc} (it takes: {', '.join(defaults)})") from None
+        bound.apply_defaults()
+        for name in defaults:
+            setattr(self, name, bound.arguments[name])
+
+    __init__.__signature__ = signature
+    return __init__
+
+
 class Identifier(BaseEstimator):
-    """Base of the three identifiers; subclasses set ``method`` and implement ``_identify``."""
+    """Base of the three identifiers; subclasses set ``method`` and ``parameters`` and implement ``_identify``.
+
+    A subclass's constructor takes its ``parameters`` (name -> default, in order) and then
+    :data:`COMMON_PARAMETERS`, and stores them under their names (the scikit-learn contract).
+    """
 
     method = "base"
+    parameters: dict = {}
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        if "__init__" not in cls.__dict__:
+            cls.__init__ = _constructor({**cls.parameters, **COMMON_PARAMETERS})
 
     # --- fitting ------------------------------------------------------------------------
 

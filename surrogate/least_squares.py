@@ -5,7 +5,6 @@ from __future__ import annotations
 import pandas as pd
 
 from surrogate.base import Identifier, noise_model
-from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, SPEED_TOLERANCE
 from surrogate.pipeline import run_regressions
 from surrogate.propagation import propagate
 from surrogate.solvers import LeastSquaresSolver
@@ -60,24 +59,7 @@ class LeastSquares(Identifier):
 
     method = "lsq"
 
-    def __init__(self, noise=None, ship=None, added_mass="given", inertia="exact", speed="design",
-                 speed_tolerance=SPEED_TOLERANCE, hull_tests=DEFAULT_HULL_TESTS, rudder_tests=DEFAULT_RUDDER_TESTS,
-                 origins=None, rudder_force="measured", absent_tests="prior", model="mmg", terms=None,
-                 reference_speed=None):
-        self.noise = noise
-        self.ship = ship
-        self.added_mass = added_mass
-        self.inertia = inertia
-        self.speed = speed
-        self.speed_tolerance = speed_tolerance
-        self.hull_tests = hull_tests
-        self.rudder_tests = rudder_tests
-        self.origins = origins
-        self.rudder_force = rudder_force
-        self.absent_tests = absent_tests
-        self.model = model
-        self.terms = terms
-        self.reference_speed = reference_speed
+    parameters = {"noise": None}
 
     def _identify(self, groups, sequence, prior):
         regs = list(sequence.regressions)

@@ -26,7 +26,6 @@ import pandas as pd
 
 from surrogate.base import Identifier
 from surrogate.errors import IdentifiabilityError
-from surrogate.frame import DEFAULT_HULL_TESTS, DEFAULT_RUDDER_TESTS, SPEED_TOLERANCE
 from surrogate.pipeline import run_regressions
 from surrogate.propagation import propagate
 from surrogate.solvers import LeastSquaresSolver, SupportVectorSolver
@@ -114,29 +113,7 @@ class SVM(Identifier):
 
     method = "svm"
 
-    def __init__(self, C=10.0, epsilon=0.01, n_bootstrap=50, seed=1, tol=1e-3, max_iter=1_000_000, ship=None,
-                 added_mass="given", inertia="exact", speed="design", speed_tolerance=SPEED_TOLERANCE,
-                 hull_tests=DEFAULT_HULL_TESTS, rudder_tests=DEFAULT_RUDDER_TESTS, origins=None,
-                 rudder_force="measured", absent_tests="prior", model="mmg", terms=None, reference_speed=None):
-        self.C = C
-        self.epsilon = epsilon
-        self.n_bootstrap = n_bootstrap
-        self.seed = seed
-        self.tol = tol
-        self.max_iter = max_iter
-        self.ship = ship
-        self.added_mass = added_mass
-        self.inertia = inertia
-        self.speed = speed
-        self.speed_tolerance = speed_tolerance
-        self.hull_tests = hull_tests
-        self.rudder_tests = rudder_tests
-        self.origins = origins
-        self.rudder_force = rudder_force
-        self.absent_tests = absent_tests
-        self.model = model
-        self.terms = terms
-        self.reference_speed = reference_speed
+    parameters = {"C": 10.0, "epsilon": 0.01, "n_bootstrap": 50, "seed": 1, "tol": 1e-3, "max_iter": 1_000_000}
 
     def _solver(self):
         svr = SupportVectorSolver(C=self.C, epsilon=self.epsilon, tol=self.tol, max_iter=self.max_iter)
