@@ -6,6 +6,8 @@ The data are not shipped with the package. They are looked for, in order, in
 2. ``../shared/data`` relative to the current directory (a checkout run from its root);
 3. ``shared/data`` two levels above this source file (the checkout's layout: repository at
    ``<work>/main``, data at ``<work>/shared/data``).
+
+The shipped data files (ships, coefficient sets, ranges) are found by :func:`data_root`.
 """
 
 from __future__ import annotations
@@ -21,6 +23,18 @@ MARIN_RUNS = ("tc_35", "tc_-35", "zz_20", "zz_-20")
 HSVA_RUNS = ("hsva_05_01", "hsva_10_01", "hsva_10_05", "hsva_15_01", "hsva_15_05", "hsva_20_05", "hsva_25_05",
              "hsva_30_05", "hsva_35_05")
 """The SIMMAN 2008 HSVA free-running zig-zags of KVLCC2 (``hsva_<a>_<b>``: a/b zig-zag, first to starboard)."""
+
+
+def data_root() -> Path:
+    """Folder holding the shipped data files: inside the installed package, else the checkout's."""
+    here = Path(__file__).resolve().parent
+    for candidate in (here / "datasets", here.parent / "datasets"):
+        if (candidate / "kvlcc2").is_dir():
+            return candidate
+    raise FileNotFoundError(
+        f"mmg-uq data files not found in {here / 'datasets'} (wheel) or {here.parent / 'datasets'} "
+        "(checkout); reinstall the package"
+    )
 
 
 def data_dir() -> Path:

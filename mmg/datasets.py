@@ -9,20 +9,9 @@ from pathlib import Path
 
 from mmg import coeffile
 from mmg.coefficients import PARAMETERS, Coefficients
+from mmg.data_paths import data_root
 from mmg.plausibility import check_ship
 from mmg.ship import Particulars, Ship
-
-
-def data_root() -> Path:
-    """Folder holding the shipped data files: inside the installed package, else the checkout's."""
-    here = Path(__file__).resolve().parent
-    for candidate in (here / "datasets", here.parent / "datasets"):
-        if (candidate / "kvlcc2").is_dir():
-            return candidate
-    raise FileNotFoundError(
-        f"mmg-uq data files not found in {here / 'datasets'} (wheel) or {here.parent / 'datasets'} "
-        "(checkout); reinstall the package"
-    )
 
 
 def _ship_files() -> dict[str, Path]:

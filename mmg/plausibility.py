@@ -24,6 +24,8 @@ from functools import lru_cache
 
 import numpy as np
 
+from mmg.data_paths import data_root
+
 GRAVITY = 9.80665
 FROUDE_LIMIT = 0.5
 NOISE_LIMIT = 0.5
@@ -44,8 +46,6 @@ def _warn(message: str) -> None:
 @lru_cache(maxsize=None)
 def merchant_hull_ranges() -> dict[str, tuple[float, float, str]]:
     """``{name: (low, high, source)}`` from the shipped ranges file."""
-    from mmg.datasets import data_root
-
     path = data_root() / RANGES_FILE
     with open(path, "rb") as fh:
         doc = tomllib.load(fh)

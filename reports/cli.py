@@ -307,9 +307,7 @@ def cmd_simulate(args) -> int:
             elif args.manoeuvre == "pullout":
                 plots.plot_pullout(runs, args.plot)
             else:
-                from reports import figures
-
-                figures.plot_trajectory(traj, args.plot)
+                plots.plot_trajectory(traj, args.plot)
     except Exception:
         if new:  # the command failed: leave no output of it
             Path(args.out).unlink(missing_ok=True)

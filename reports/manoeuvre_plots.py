@@ -9,7 +9,8 @@ these, not pixels) and a drawer:
   loop width where there is one, and a stability verdict;
 - pull-out: yaw rate against time after the rudder returns amidships, both sides, with the
   residual yaw rate [deg/s] and a verdict;
-- turning: the track (with a measured run clipped at the end of the simulated turn) and the heading.
+- turning: the track (with a measured run clipped at the end of the simulated turn) and the heading;
+- any other run (:func:`plot_trajectory`): track and heading, every sample.
 """
 
 from __future__ import annotations
@@ -266,3 +267,38 @@ def plot_turning(traj, path, measured=None, sample: int = 0) -> dict:
     fig.tight_layout()
     save_figure(fig, path)
     return data
+
+
+# --- any manoeuvre ------------------------------------------------------------------------------
+
+
+def plot_trajectory(traj, path, measured=None, max_samples: int = 50) -> None:
+    """Track (x/Lpp against y/Lpp) and heading against time; ``measured`` overlays a measured run.
+
+    One turning run is drawn by :func:`plot_turning` (approach frame, a measured run clipped at the end of
+    the simulated turn); several samples as they are."""
+    if traj.sizes["sample"] == 1 and traj.attrs.get("manoeuvre") == "turning":
+        plot_turning(traj, path, measured=measured)
+        return
+    plt = pyplot()
+    L = float(traj.attrs["Lpp"])
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4.5))
+    for i in range(min(traj.sizes["sample"], max_samples)):
+        s = traj.isel(sample=i)
+        ax1.plot(s.y / L, s.x / L, color="C0", lw=1.0, alpha=1.0 if traj.sizes["sample"] == 1 else 0.3)
+        ax2.plot(s.time, np.rad2deg(s.psi), color="C0", lw=1.0, alpha=1.0 if traj.sizes["sample"] == 1 else 0.3)
+    if measured is not None:
+        Lm = float(measured.attrs["Lpp"])
+        m = measured.isel(sample=0)
+        ax1.plot(m.y / Lm, m.x / Lm, "k--", lw=1.2, label="measured")
+        ax2.plot(m.time, np.rad2deg(m.psi), "k--", lw=1.2, label="measured")
+        ax1.legend()
+    ax1.set_xlabel("y / Lpp [-]")
+    ax1.set_ylabel("x / Lpp [-]")
+    ax1.set_aspect("equal", adjustable="datalim")
+    ax1.grid(True, alpha=0.3)
+    ax2.set_xlabel("time [s]")
+    ax2.set_ylabel("heading psi [deg]")
+    ax2.grid(True, alpha=0.3)
+    fig.suptitle(f"{traj.attrs.get('ship', '')} {traj.attrs.get('manoeuvre', '')}")
+    save_figure(fig, path)

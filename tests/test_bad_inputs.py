@@ -395,12 +395,12 @@ def test_the_table_is_big_enough():
 
 
 def test_a_failing_plot_takes_the_trajectory_file_with_it(tmp_path, capsys, monkeypatch):
-    import reports.figures
+    import reports.manoeuvre_plots
 
     def broken(traj, path):
         raise RuntimeError("the figure could not be drawn")
 
-    monkeypatch.setattr(reports.figures, "plot_trajectory", broken)
+    monkeypatch.setattr(reports.manoeuvre_plots, "plot_trajectory", broken)
     out = tmp_path / "run.nc"
     assert main(["simulate", "turning", "--until-heading", "90", "--out", str(out), "--plot", str(tmp_path / "t.png")]) == 2
     assert "the figure could not be drawn" in capsys.readouterr().err
