@@ -79,3 +79,9 @@ def test_grid_search(frames, method):
     assert np.isfinite(search.cv_results_["mean_test_score"]).all()
     assert search.best_params_[next(iter(GRID[method]))] in next(iter(GRID[method].values()))
     assert hasattr(search.best_estimator_, "coefficients_")
+
+
+def test_the_constructor_names_a_misspelt_parameter():
+    with pytest.raises(TypeError, match=r"SVM: got an unexpected keyword argument 'epsilom' \(it takes: C, epsilon, "):
+        SVM(epsilom=0.1)
+    assert LeastSquares(1e-4, model="abkowitz").get_params()["noise"] == 1e-4  # positional, as before
