@@ -70,11 +70,12 @@ def warm_up() -> int:
 def _model(step: float) -> TimedModel:
     import mmg
     from mmg.manoeuvres import Turning
+    from mmg.simulate import RK4
     from uq.outputs import manoeuvre_model
 
     ship = mmg.load_ship("kvlcc2-l7")
     unit = ship.particulars.Lpp / ship.particulars.U0
-    return TimedModel(manoeuvre_model(ship, Turning(35.0, until_heading_deg=360.0), dt=step * unit))
+    return TimedModel(manoeuvre_model(ship, Turning(35.0, until_heading_deg=360.0), solver=RK4(step * unit)))
 
 
 def campaign_parts(n: int, chunk_size: int, step: float, seed: int):

@@ -83,6 +83,8 @@ def run_one(n: int, chunk_size: int, workers: int | None, step: float, seed: int
     """One campaign of ``n`` samples in this process; its figures."""
     import mmg
     from mmg.manoeuvres import Turning
+    from mmg.simulate import RK4
+    from uq.campaign import CampaignOptions
     from uq.montecarlo import montecarlo_campaign
     from uq.outputs import manoeuvre_model
     from uq.space import ParameterSpace
@@ -90,12 +92,12 @@ def run_one(n: int, chunk_size: int, workers: int | None, step: float, seed: int
     ship = mmg.load_ship("kvlcc2-l7")
     unit = ship.particulars.Lpp / ship.particulars.U0
     space = ParameterSpace.from_spread(ship.coefficients, "10%")
-    model = manoeuvre_model(ship, Turning(35.0, until_heading_deg=360.0), dt=step * unit)
+    model = manoeuvre_model(ship, Turning(35.0, until_heading_deg=360.0), solver=RK4(step * unit))
     rss_before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     with PeakRSS() as peak:
         t0 = time.perf_counter()
-        ds = montecarlo_campaign(model, space, n, seed, keep_samples=False, convergence=True, chunk_size=chunk_size,
-                                 executor="local", workers=workers, progress=None, name="montecarlo-scaling")
+        ds = montecarlo_campaign(model, space, n, seed, keep_samples=False, convergence=True, name="montecarlo-scaling",
+                                 options=CampaignOptions(chunk_size, "local", workers=workers, progress=None))
         wall = time.perf_counter() - t0
     kib = 1024.0  # ru_maxrss is in KiB on Linux
     return {

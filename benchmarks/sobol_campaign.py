@@ -43,8 +43,9 @@ def main(argv=None) -> int:
 
     import mmg
     from mmg.manoeuvres import Turning, ZigZag
-    from uq.space import ParameterSpace
+    from uq.campaign import CampaignOptions
     from uq.sobol import run_sobol
+    from uq.space import ParameterSpace
 
     ship = mmg.load_ship(args.ship)
     space = ParameterSpace.from_spread(ship.coefficients, args.spread)
@@ -66,8 +67,8 @@ def main(argv=None) -> int:
     total = time.perf_counter()
     for name in args.manoeuvres.split(","):
         clock = _Clock()
-        ds = run_sobol(ship, manoeuvres[name], space, args.n, seed=1, chunk_size=args.chunk_size, workers=args.workers,
-                       groups=args.groups, progress=clock)
+        ds = run_sobol(ship, manoeuvres[name], space, args.n, seed=1, groups=args.groups,
+                       options=CampaignOptions(args.chunk_size, workers=args.workers, progress=clock))
         end = time.perf_counter()
         runs = int(ds.attrs["n_runs"])
         top = ds["ST"].mean("output").to_series().sort_values(ascending=False).head(5)

@@ -44,7 +44,7 @@ import numpy as np
 import mmg
 from mmg.forces import self_propulsion_rps
 from mmg.manoeuvres import Turning, ZigZag
-from mmg.simulate import simulate
+from mmg.simulate import RK4, Execution, simulate
 
 DEFAULT_STEP = Turning.default_step  # the turning circle's default RK4 step [Lpp/U0]
 FAST_STEP = DEFAULT_STEP  # [Lpp/U0] the headline's step: the library default (tests/test_convergence.py)
@@ -500,7 +500,7 @@ def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, pr
     unit = p.Lpp / p.U0
     dt = ZigZag.default_step * unit
     n = coef.n_samples
-    nominal = simulate(ship, None, man, backend=backend)
+    nominal = simulate(ship, None, man, execution=Execution(backend))
     n_steps = int(round(float(nominal["time"].values[-1]) / dt))
     out = {"manoeuvre": f"zig-zag {ZIGZAG_DEG:g}/{ZIGZAG_DEG:g}, first rudder to starboard, 3 overshoots",
            "dt_lpp_u0": ZigZag.default_step, "n_steps": n_steps, "samples": n}
@@ -513,7 +513,7 @@ def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, pr
             limit_times.append(limit.run(n))
             limit_all.append(limit.run_threads(n, cores))
         t0 = time.perf_counter()
-        ds = simulate(ship, coef, man, backend=backend)
+        ds = simulate(ship, coef, man, execution=Execution(backend))
         times.append(time.perf_counter() - t0)
     best = min(times)
     out.update(per_s=n / best, best_s=best, median_s=statistics.median(times), repeats=repeats,
@@ -538,7 +538,7 @@ def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, pr
     if previous:
         log(f"mmg-uq: 20/20 zig-zag at the previous default step {PREVIOUS_ZIGZAG_STEP}, {n} samples x 1")
         t0 = time.perf_counter()
-        simulate(ship, coef, man, dt=PREVIOUS_ZIGZAG_STEP * unit, backend=backend)
+        simulate(ship, coef, man, solver=RK4(PREVIOUS_ZIGZAG_STEP * unit), execution=Execution(backend))
         wall = time.perf_counter() - t0
         out["previous_default_step"] = {"dt_lpp_u0": PREVIOUS_ZIGZAG_STEP, "per_s": n / wall, "best_s": wall, "repeats": 1}
         out["speedup_over_previous_default_step"] = out["per_s"] / (n / wall)
@@ -569,7 +569,7 @@ def usable_cores() -> int:
 
 def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats=20, perturb=0.0, seed=0,
                   log=lambda msg: None, step=FAST_STEP, backend="auto", backends_table=True) -> dict:
-    from mmg.adaptive import simulate_adaptive
+    from mmg.adaptive import Adaptive
     from mmg.backends import available_backends, resolve_backend
 
     t_start = time.perf_counter()
@@ -581,25 +581,25 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
     n_P = float(self_propulsion_rps(p, ship.coefficients.columns())[0])
     used_backend = resolve_backend(backend)
 
-    def run(coef, n_backend=backend, dt_s=dt, **kw):
-        return simulate(ship, coef, manoeuvre(), dt=dt_s, backend=n_backend, **kw)
+    def run(coef, n_backend=backend, dt_s=dt, threads=None):
+        return simulate(ship, coef, manoeuvre(), solver=RK4(dt_s), execution=Execution(n_backend, threads))
 
     # accuracy run (and warm-up): one sample, saved every step; also fixes the duration
     log("mmg-uq: reference runs")
-    ours = simulate(ship, None, manoeuvre(), dt=dt, save_interval=dt, backend=backend)
+    ours = simulate(ship, None, manoeuvre(), solver=RK4(dt), save_interval=dt, execution=Execution(backend))
     duration = float(ours["time"].values[-1])
     n_steps = int(round(duration / dt))
     ours_idx = indices_of_dataset(ours, p.Lpp)
-    fine = simulate(ship, None, manoeuvre(), dt=dt / REFINE, save_interval=dt / REFINE)
+    fine = simulate(ship, None, manoeuvre(), solver=RK4(dt / REFINE), save_interval=dt / REFINE)
     fine_idx = indices_of_dataset(fine, p.Lpp)
-    adaptive = simulate_adaptive(ship, manoeuvre=manoeuvre(), save_interval=0.02 * unit)
+    adaptive = simulate(ship, manoeuvre=manoeuvre(), solver=Adaptive(), save_interval=0.02 * unit)
     adaptive_idx = indices_of_dataset(adaptive, p.Lpp)
-    mimic = simulate(ship, None, manoeuvre(), dt=dt, save_interval=dt, force_model=shipmmg_forces)
+    mimic = simulate(ship, None, manoeuvre(), solver=RK4(dt), save_interval=dt, force_model=shipmmg_forces)
     mimic_idx = indices_of_dataset(mimic, p.Lpp)
     split = {}
     for label, kw in (("shipmmg_wake_only", {"wake": "shipmmg", "speed": "yy"}),
                       ("shipmmg_speed_only", {"wake": "yy", "speed": "shipmmg"})):
-        ds = simulate(ship, None, manoeuvre(), dt=dt, save_interval=dt,
+        ds = simulate(ship, None, manoeuvre(), solver=RK4(dt), save_interval=dt,
                       force_model=lambda *a, kw=kw: shipmmg_forces(*a, **kw))
         split[label] = relative(indices_of_dataset(ds, p.Lpp), ours_idx)
 
@@ -719,7 +719,7 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
                   "interpolation on each trajectory (same code for both); in Lpp",
         "mmg_uq": {"indices": ours_idx, "step_error_vs_dt_over_%d" % REFINE: relative(ours_idx, fine_idx),
                    "error_vs_adaptive": relative(ours_idx, adaptive_idx),
-                   "adaptive": "mmg.adaptive.simulate_adaptive (solve_ivp DOP853, rtol = atol = 1e-10)"},
+                   "adaptive": "mmg.adaptive.Adaptive (solve_ivp DOP853, rtol = atol = 1e-10)"},
         "mmg_uq_with_shipmmg_equations": {
             "indices": mimic_idx,
             "note": "our simulator with shipmmg 0.0.11's force model (shipmmg_forces in this file)",

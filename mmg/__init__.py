@@ -1,7 +1,8 @@
 """mmg: the 3-DOF MMG manoeuvring model (Yasukawa & Yoshimura 2015), batched over coefficient samples.
 
 The vocabulary: ``load_ship(name)`` gives a :class:`Ship`; ``simulate(ship, coefficients, manoeuvre)``
-gives a trajectory (an ``xarray.Dataset`` over ``(sample, time)``); ``indices(trajectory)`` gives
+gives a trajectory (an ``xarray.Dataset`` over ``(sample, time)``; ``solver=RK4(step)`` or ``Adaptive()``,
+``execution=Execution(backend, threads, device)``); ``indices(trajectory)`` gives
 the ITTC indices over ``sample``; ``imo_criteria(...)`` the IMO MSC.137(76) verdict.
 """
 
@@ -22,6 +23,9 @@ _EXPORTS = {
     "ZigZag": "mmg.manoeuvres",
     "pull_out": "mmg.manoeuvres",
     "simulate": "mmg.simulate",
+    "RK4": "mmg.simulate",
+    "Execution": "mmg.simulate",
+    "Adaptive": "mmg.adaptive",
     "indices": "mmg.indices",
     "turning_indices": "mmg.indices",
     "zigzag_indices": "mmg.indices",
@@ -55,7 +59,7 @@ __all__ = [
     "load_coefficients",
     "available_ships",
     "available_coefficient_sets",
-    "Spiral", "Straight", "Turning", "ZigZag", "pull_out", "simulate",
+    "Spiral", "Straight", "Turning", "ZigZag", "pull_out", "simulate", "RK4", "Execution", "Adaptive",
     "indices", "turning_indices", "zigzag_indices", "spiral_indices", "pullout_indices",
     "imo_criteria", "imo_verdict_json", "imo_for_trajectory",
     "read_marin", "read_csv_run", "write_csv_run", "read_run", "data_dir", "marin_run_path",

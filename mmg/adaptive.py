@@ -1,106 +1,98 @@
-"""A tight-tolerance adaptive reference solution (scipy ``solve_ivp``) for one coefficient sample.
+"""The adaptive reference solver (scipy ``solve_ivp`` at a tight tolerance) for one coefficient sample.
 
-Same vector field and manoeuvre as :func:`mmg.simulate.simulate`, but events are located
-exactly by the solver and the rudder ramp's corner is a breakpoint, so it serves as the
-reference the fixed-step RK4 default is checked against.
+Same vector field and manoeuvre as :class:`mmg.simulate.RK4`, but events are located exactly by
+the solver and the rudder ramp's corner is a breakpoint, so it serves as the reference the
+fixed-step RK4 default is checked against: ``simulate(ship, coefficients, manoeuvre, solver=Adaptive())``.
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from mmg.coefficients import Coefficients
 from mmg.dynamics import VectorField
-from mmg.forces import mmg_forces, self_propulsion_rps
-from mmg.manoeuvres import Manoeuvre, RudderState
-from mmg.ship import Ship
+from mmg.manoeuvres import RudderState
+from mmg.simulate import Problem
 from mmg.trajectory import make_trajectory
 
 
-def simulate_adaptive(
-    ship: Ship,
-    coefficients: Coefficients | None = None,
-    manoeuvre: Manoeuvre | None = None,
-    *,
-    rtol: float = 1e-10,
-    atol: float = 1e-10,
-    save_interval: float | None = None,
-    n_P: float | None = None,
-    rudder_rate_deg_s: float | None = None,
-    force_model=mmg_forces,
-    method: str = "DOP853",
-):
-    """Trajectory Dataset (one sample) from ``solve_ivp`` with exact event location."""
-    p = ship.particulars
-    coef = ship.coefficients if coefficients is None else coefficients
-    if coef.n_samples != 1:
-        raise ValueError("simulate_adaptive runs one coefficient sample at a time")
-    m = manoeuvre.prepared(p.Lpp, p.U0)
-    field = VectorField(p, coef, force_model)
-    n_P = float(self_propulsion_rps(p, field.columns)[0]) if n_P is None else float(n_P)
-    n_P_arr = np.array([n_P])
-    rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
-    rudder = RudderState.at_rest(1, math.radians(m.initial_command_deg()), math.radians(rate))
-    t_end = m.time_limit()
-    save_interval = 0.1 * p.Lpp / p.U0 if save_interval is None else save_interval
+@dataclass(frozen=True)
+class Adaptive:
+    """The reference solver: ``solve_ivp`` (``method``, ``rtol``, ``atol``) for one coefficient sample, with
+    exact event location and the rudder ramp's corner as a breakpoint; ``simulate(..., solver=Adaptive())``.
+    It does not flag divergence (a failed ``solve_ivp`` raises) and ignores ``execution`` and ``progress``."""
 
-    def rhs(t, y):
-        return field(y.reshape(6, 1), rudder.angle(t), n_P_arr).ravel()
+    rtol: float = 1e-10
+    atol: float = 1e-10
+    method: str = "DOP853"
 
-    def event_fn(t, y):
-        g = m.event(t, y.reshape(6, 1), rudder)
-        return -1.0 if g is None else float(g[0])
+    def solve(self, pb: Problem):
+        p, coef, rtol, method = pb.particulars, pb.coefficients, self.rtol, self.method
+        if coef.n_samples != 1:
+            raise ValueError("the adaptive solver runs one coefficient sample at a time")
+        if pb.no_point[0]:
+            raise ValueError("the adaptive solver's sample has no self-propulsion point: pass n_P")
+        m = pb.manoeuvre.prepared(p.Lpp, p.U0)
+        field = VectorField(p, coef, pb.force_model)
+        n_P_arr = pb.n_P[:1]
+        rudder = RudderState.at_rest(1, math.radians(m.initial_command_deg()), math.radians(pb.rudder_rate_deg_s))
+        t_end, save_interval = pb.t_end, pb.save_interval
 
-    event_fn.terminal = True
-    event_fn.direction = 1.0
+        def rhs(t, y):
+            return field(y.reshape(6, 1), rudder.angle(t), n_P_arr).ravel()
 
-    def finished_fn(t, y):
-        return 1.0 if m.finished(t, y.reshape(6, 1), rudder)[0] else -1.0
+        def event_fn(t, y):
+            g = m.event(t, y.reshape(6, 1), rudder)
+            return -1.0 if g is None else float(g[0])
 
-    finished_fn.terminal = True
-    finished_fn.direction = 1.0
+        event_fn.terminal = True
+        event_fn.direction = 1.0
 
-    y = np.array([p.U0, 0.0, 0.0, 0.0, 0.0, 0.0])
-    t = 0.0
-    ts, ys = [np.array([t])], [y[:, None]]
-    while t < t_end:
-        # The end of the rudder ramp is a corner of delta(t): stop there so no step crosses it.
-        ramp_end = rudder.start_time[0] + abs(rudder.command[0] - rudder.start_angle[0]) / rudder.rate
-        stop = min(t_end, ramp_end) if ramp_end > t + 1e-12 else t_end
-        grid = np.arange(math.floor(t / save_interval) + 1, math.ceil(stop / save_interval)) * save_interval
-        grid = np.append(grid[(grid > t) & (grid < stop)], stop)
-        sol = solve_ivp(rhs, (t, stop), y, method=method, rtol=rtol, atol=atol, t_eval=grid,
-                        events=(event_fn, finished_fn))
-        if not sol.success:
-            raise RuntimeError(f"solve_ivp failed at t = {t:.3f} s: {sol.message}")
-        ts.append(sol.t)
-        ys.append(sol.y)
-        if sol.status == 1:  # a terminal event
-            hit_event = len(sol.t_events[0]) > 0
-            which = 0 if hit_event else 1
-            t, y = float(sol.t_events[which][0]), sol.y_events[which][0]
-            ts.append(np.array([t]))
-            ys.append(y[:, None])
-            if not hit_event:
-                break
-            m.on_event(np.array([t]), y.reshape(6, 1), rudder, np.array([True]))
-            if m.finished(t, y.reshape(6, 1), rudder)[0]:  # a rule that flips at the event itself
-                break
-        else:
-            t, y = stop, sol.y[:, -1]
-    time = np.concatenate(ts)
-    data = np.concatenate(ys, axis=1)
-    order = np.argsort(time, kind="stable")
-    time, data = time[order], data[:, order]
-    keep = np.concatenate(([True], np.diff(time) > 1e-12))
-    time, data = time[keep], data[:, keep]
-    # the rudder law only knows its present segment; rebuild the rudder angle from the states
-    arrays = {name: data[i] for i, name in enumerate(("u", "v", "r", "x", "y", "psi"))}
-    arrays["delta"] = np.full(time.size, np.nan)
-    arrays["n_P"] = np.full(time.size, n_P)
-    attrs = {"ship": ship.name, "Lpp": p.Lpp, "U0": p.U0, "execute_time": 0.0,
-             "source": f"solve_ivp {method} rtol={rtol:g}", "rudder_rate_deg_s": rate, **m.attrs()}
-    return make_trajectory(time, arrays, attrs)
+        def finished_fn(t, y):
+            return 1.0 if m.finished(t, y.reshape(6, 1), rudder)[0] else -1.0
+
+        finished_fn.terminal = True
+        finished_fn.direction = 1.0
+
+        y = np.array([p.U0, 0.0, 0.0, 0.0, 0.0, 0.0])
+        t = 0.0
+        ts, ys = [np.array([t])], [y[:, None]]
+        while t < t_end:
+            # The end of the rudder ramp is a corner of delta(t): stop there so no step crosses it.
+            ramp_end = rudder.start_time[0] + abs(rudder.command[0] - rudder.start_angle[0]) / rudder.rate
+            stop = min(t_end, ramp_end) if ramp_end > t + 1e-12 else t_end
+            grid = np.arange(math.floor(t / save_interval) + 1, math.ceil(stop / save_interval)) * save_interval
+            grid = np.append(grid[(grid > t) & (grid < stop)], stop)
+            sol = solve_ivp(rhs, (t, stop), y, method=method, rtol=rtol, atol=self.atol, t_eval=grid,
+                            events=(event_fn, finished_fn))
+            if not sol.success:
+                raise RuntimeError(f"solve_ivp failed at t = {t:.3f} s: {sol.message}")
+            ts.append(sol.t)
+            ys.append(sol.y)
+            if sol.status == 1:  # a terminal event
+                hit_event = len(sol.t_events[0]) > 0
+                which = 0 if hit_event else 1
+                t, y = float(sol.t_events[which][0]), sol.y_events[which][0]
+                ts.append(np.array([t]))
+                ys.append(y[:, None])
+                if not hit_event:
+                    break
+                m.on_event(np.array([t]), y.reshape(6, 1), rudder, np.array([True]))
+                if m.finished(t, y.reshape(6, 1), rudder)[0]:  # a rule that flips at the event itself
+                    break
+            else:
+                t, y = stop, sol.y[:, -1]
+        time = np.concatenate(ts)
+        data = np.concatenate(ys, axis=1)
+        order = np.argsort(time, kind="stable")
+        time, data = time[order], data[:, order]
+        keep = np.concatenate(([True], np.diff(time) > 1e-12))
+        time, data = time[keep], data[:, keep]
+        # the rudder law only knows its present segment; rebuild the rudder angle from the states
+        arrays = {name: data[i] for i, name in enumerate(("u", "v", "r", "x", "y", "psi"))}
+        arrays["delta"] = np.full(time.size, np.nan)
+        arrays["n_P"] = np.full(time.size, n_P_arr[0])
+        return make_trajectory(time, arrays, {**pb.attrs, "source": f"solve_ivp {method} rtol={rtol:g}"})

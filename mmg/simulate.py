@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -35,12 +36,73 @@ def _as_batch(ship: Ship, coefficients) -> Coefficients:
     raise TypeError(f"coefficients must be an mmg.Coefficients batch or None, got {type(coefficients).__name__}")
 
 
+@dataclass(frozen=True)
+class Execution:
+    """Where the RK4 steps run; the trajectories do not depend on it (to rounding).
+
+    ``backend``: :mod:`mmg.backends` (``"auto"``, ``"numpy"``, ``"numba"``, ``"torch"``). ``threads``: the
+    batch is cut into that many shares of at least :data:`MIN_SHARE` samples, each integrated on its own
+    thread (default: for Numba :func:`mmg.backends.default_threads`, every core from the main thread and
+    one inside campaign workers; one for numpy and torch). ``device``: the torch backend's (default CUDA
+    when available, else CPU).
+    """
+
+    backend: str = "auto"
+    threads: int | None = None
+    device: object = None
+
+
+@dataclass(frozen=True)
+class Problem:
+    """What a solver is given by :func:`simulate`: the checked inputs, in SI units."""
+
+    particulars: object
+    coefficients: Coefficients
+    manoeuvre: Manoeuvre  # as given; a solver runs its own ``prepared`` copies
+    n_P: np.ndarray  # [1/s] per sample (1.0 where ``no_point``)
+    no_point: np.ndarray  # samples without a self-propulsion point: flagged, never stepped
+    rudder_rate_deg_s: float
+    save_interval: float  # [s]
+    t_end: float  # [s]
+    force_model: object
+    u_floor: float  # [m/s]
+    r_limit: float  # [rad/s]
+    progress: object
+    execution: Execution
+    attrs: dict  # the trajectory's attributes that do not depend on the solver
+
+    @property
+    def unit_time(self) -> float:
+        return self.particulars.Lpp / self.particulars.U0
+
+
+@dataclass(frozen=True)
+class RK4:
+    """Classical fixed-step RK4, batched, with each event and rudder-ramp corner located inside its step.
+
+    ``step`` [s] defaults to the manoeuvre's ``default_step * Lpp / U0`` (tests/test_convergence.py).
+    """
+
+    step: float | None = None
+
+    def __post_init__(self):
+        if self.step is not None and not (float(self.step) > 0 and math.isfinite(self.step)):
+            raise ValueError(f"RK4: the time step dt must be a positive number of seconds, got {self.step}")
+
+    def seconds(self, manoeuvre: Manoeuvre, unit_time: float) -> float:
+        """The step [s] for ``manoeuvre`` on a ship of time unit Lpp/U0 = ``unit_time`` [s]."""
+        return manoeuvre.default_step * unit_time if self.step is None else float(self.step)
+
+    def solve(self, problem: Problem):
+        return _rk4(problem, self.seconds(problem.manoeuvre, problem.unit_time))
+
+
 def simulate(
     ship: Ship,
     coefficients: Coefficients | None = None,
     manoeuvre: Manoeuvre | None = None,
     *,
-    dt: float | None = None,
+    solver=None,
     save_interval: float | None = None,
     n_P: float | np.ndarray | None = None,
     rudder_rate_deg_s: float | None = None,
@@ -49,41 +111,32 @@ def simulate(
     yaw_rate_limit: float = 3.0,
     time_limit: float | None = None,
     progress=None,
-    backend: str = "auto",
-    threads: int | None = None,
-    device=None,
+    execution: Execution | None = None,
 ):
     """Simulate ``manoeuvre`` for every coefficient sample; returns an ``xarray.Dataset`` (sample, time).
 
-    ``dt`` [s] defaults to the manoeuvre's ``default_step * Lpp / U0``; the trajectory is saved every
-    ``save_interval`` [s] (default ``DEFAULT_SAVE_INTERVAL * Lpp / U0``, rounded to whole steps).
-    ``n_P`` [1/s] defaults to each sample's self-propulsion point at U0. A sample is flagged when
-    its state stops being finite, its speed falls below ``speed_floor * U0``, or its yaw rate
-    exceeds ``yaw_rate_limit * U0 / Lpp``. ``progress`` is called as ``progress(fraction)``.
-
-    ``backend`` picks where the RK4 steps run (:mod:`mmg.backends`: ``"auto"``, ``"numpy"``,
-    ``"numba"``, ``"torch"``); all give the same trajectories to rounding. ``threads``: the batch
-    is cut into that many shares of at least ``MIN_SHARE`` samples, each integrated on its own
-    thread (default: for Numba :func:`mmg.backends.default_threads`, every core from the main
-    thread and one inside campaign workers; one for numpy and torch). ``device`` is the torch backend's (default CUDA
-    when available, else CPU). The result does not depend on either.
+    ``solver``: :class:`RK4` (the default, ``RK4()``: the manoeuvre's step) or the adaptive reference
+    :class:`mmg.adaptive.Adaptive` (one sample). The trajectory is saved every ``save_interval`` [s]
+    (default ``DEFAULT_SAVE_INTERVAL * Lpp / U0``; RK4 rounds it to whole steps). ``n_P`` [1/s]
+    defaults to each sample's self-propulsion point at U0. A sample is flagged when its state stops
+    being finite, its speed falls below ``speed_floor * U0``, or its yaw rate exceeds
+    ``yaw_rate_limit * U0 / Lpp``. ``progress`` is called as ``progress(fraction)``. ``execution``:
+    where RK4 runs (:class:`Execution`; the result does not depend on it).
     """
     if not isinstance(ship, Ship):
         raise TypeError(f"ship must be an mmg.Ship (mmg.load_ship('kvlcc2-l7')), got {type(ship).__name__}")
     if manoeuvre is not None and not isinstance(manoeuvre, Manoeuvre):
         raise TypeError(f"manoeuvre must be an mmg.manoeuvres.Manoeuvre (Turning(35), ZigZag(20, 20), ...), "
                         f"got {manoeuvre!r}")
+    solver = RK4() if solver is None else solver
+    if not callable(getattr(solver, "solve", None)):
+        raise TypeError(f"solver must be mmg.RK4(step) or mmg.Adaptive(rtol, atol), got {solver!r}")
     p = ship.particulars
     coef = _as_batch(ship, coefficients)
     n = coef.n_samples
     manoeuvre = Turning() if manoeuvre is None else manoeuvre
-    m = manoeuvre.prepared(p.Lpp, p.U0)  # for its step, duration and attributes
-    unit_time = p.Lpp / p.U0
-    dt = m.default_step * unit_time if dt is None else float(dt)
-    if not (dt > 0 and math.isfinite(dt)):
-        raise ValueError(f"time step dt must be a positive number of seconds, got {dt}")
-    save_interval = DEFAULT_SAVE_INTERVAL * unit_time if save_interval is None else float(save_interval)
-    save_every = max(1, int(round(save_interval / dt)))
+    m = manoeuvre.prepared(p.Lpp, p.U0)  # for its duration and attributes
+    save_interval = DEFAULT_SAVE_INTERVAL * p.Lpp / p.U0 if save_interval is None else float(save_interval)
     t_end = m.time_limit() if time_limit is None else float(time_limit)
 
     if n_P is None:
@@ -100,22 +153,42 @@ def simulate(
     rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
     if not (rate > 0 and math.isfinite(rate)):
         raise ValueError(f"rudder rate must be a positive number of deg/s, got {rate}")
-    u_floor = speed_floor * p.U0
-    r_limit = yaw_rate_limit * p.U0 / p.Lpp
-    n_steps = int(math.ceil(t_end / dt - 1e-9))
-    command, rate_rad_s = math.radians(m.initial_command_deg()), math.radians(rate)
+    attrs = {
+        "ship": ship.name,
+        "coefficient_set": ship.coefficient_set if coefficients is None else "batch",
+        "Lpp": p.Lpp,
+        "U0": p.U0,
+        "execute_time": 0.0,
+        "scale": 1.0 / p.scale,  # full-scale length / this ship's (IMO limits use full-scale L/V)
+        "rudder_rate_deg_s": rate,
+        **m.attrs(),
+    }
+    return solver.solve(Problem(p, coef, manoeuvre, n_P, no_point, rate, save_interval, t_end, force_model,
+                                speed_floor * p.U0, yaw_rate_limit * p.U0 / p.Lpp, progress,
+                                Execution() if execution is None else execution, attrs))
+
+
+def _rk4(pb: Problem, dt: float):
+    """:class:`RK4`'s run of ``pb`` at the step ``dt`` [s]: the batch's shares on threads, then the Dataset."""
+    p, coef, manoeuvre, n_P, no_point = pb.particulars, pb.coefficients, pb.manoeuvre, pb.n_P, pb.no_point
+    n, progress, ex = coef.n_samples, pb.progress, pb.execution
+    save_every = max(1, int(round(pb.save_interval / dt)))
+    n_steps = int(math.ceil(pb.t_end / dt - 1e-9))
+    command = math.radians(manoeuvre.prepared(p.Lpp, p.U0).initial_command_deg())
+    rate_rad_s = math.radians(pb.rudder_rate_deg_s)
 
     def share(rows: slice) -> _Run:
         # each share has its own manoeuvre copy, rudder state and backend step
         part = coef.select(rows)
-        rk4 = stepper(backend, p, part, n_P[rows], force_model, device=device)
+        rk4 = stepper(ex.backend, p, part, n_P[rows], pb.force_model, device=ex.device)
         rudder = RudderState.at_rest(part.n_samples, command, rate_rad_s)
-        return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, u_floor, r_limit,
-                    no_point[rows])
+        return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, pb.u_floor,
+                    pb.r_limit, no_point[rows])
 
+    threads = ex.threads
     if threads is None:
         # numpy's many short loops per step contend for the GIL; the compiled step runs without it
-        threads = default_threads() if resolve_backend(backend, force_model) == "numba" else 1
+        threads = default_threads() if resolve_backend(ex.backend, pb.force_model) == "numba" else 1
     runs = [share(rows) for rows in _shares(n, int(threads))]
     if len(runs) == 1:
         runs[0].run(progress=progress)
@@ -154,19 +227,7 @@ def simulate(
     names = ("u", "v", "r", "x", "y", "psi", "delta")
     arrays = {name: data[i] for i, name in enumerate(names)}
     arrays["n_P"] = np.repeat(np.where(no_point, np.nan, n_P)[:, None], data.shape[-1], axis=1)
-    attrs = {
-        "ship": ship.name,
-        "coefficient_set": ship.coefficient_set if coefficients is None else "batch",
-        "Lpp": p.Lpp,
-        "U0": p.U0,
-        "execute_time": 0.0,
-        "scale": 1.0 / p.scale,  # full-scale length / this ship's (IMO limits use full-scale L/V)
-        "source": "simulation",
-        "time_step_s": dt,
-        "rudder_rate_deg_s": rate,
-        "backend": runs[0].rk4.name,
-        **m.attrs(),
-    }
+    attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
     ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
     ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
     ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at "

@@ -477,6 +477,13 @@ def _campaign_folder(args, workdir: Path):
         shutil.rmtree(workdir, ignore_errors=True)
 
 
+def _campaign_options(args, workdir):
+    from uq import CampaignOptions
+
+    return CampaignOptions(args.chunk_size, scheduler=args.scheduler, workers=args.workers, workdir=workdir,
+                           progress=not args.no_progress)
+
+
 SMALL_SOBOL_N = 512
 """Below this many base points the command line warns that the Sobol indices are rough."""
 
@@ -487,9 +494,7 @@ def cmd_sobol(args) -> int:
     ship, manoeuvre, space, workdir = _uq_inputs(args)
     with _campaign_folder(args, workdir):
         ds = run_sobol(ship, manoeuvre, space, args.n, args.seed, second_order=args.second_order,
-                       chunk_size=args.chunk_size, scheduler=args.scheduler, workdir=workdir,
-                       progress=not args.no_progress, groups=not args.no_groups, max_failed=args.max_failed,
-                       workers=args.workers)
+                       groups=not args.no_groups, max_failed=args.max_failed, options=_campaign_options(args, workdir))
         save(ds, args.out)
     ranked, conf = ds["ST"].to_pandas(), ds["ST_conf"].to_pandas()
     print(f"wrote {args.out}; total-order indices S_T ± 95 % bootstrap interval (largest first):")
@@ -521,9 +526,7 @@ def cmd_montecarlo(args) -> int:
 
     ship, manoeuvre, space, workdir = _uq_inputs(args)
     with _campaign_folder(args, workdir):
-        ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, chunk_size=args.chunk_size,
-                            scheduler=args.scheduler, workdir=workdir, progress=not args.no_progress,
-                            workers=args.workers)
+        ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, options=_campaign_options(args, workdir))
         _check_failures(ds, "montecarlo")
         save(ds, args.out)
     print(f"wrote {args.out}; mean and 95 % interval:")

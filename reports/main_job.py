@@ -460,7 +460,7 @@ def run_report(
     ``free_running``: the MARIN folder (default: ``$MMGUQ_DATA``); ``workers``: local processes
     (1: this process only; default: all cores); ``scheduler``: a Dask scheduler address.
     """
-    from uq import ParameterSpace
+    from uq import CampaignOptions, ParameterSpace
 
     config = ReportConfig.full() if config is None else config
     t0 = time.perf_counter()
@@ -484,7 +484,7 @@ def run_report(
     provenance.samples["ANN ensemble"] = f"{ann_est.n_members} members, hidden {tuple(ann_est.hidden)}, at most {ann_est.max_epochs} epochs"
     with _executor(workers, scheduler) as ex:
         provenance.executor = ex.describe()
-        common = dict(chunk_size=config.chunk_size, workdir=workdir, progress=progress or None, executor=ex)
+        common = dict(options=CampaignOptions(config.chunk_size, ex, workdir=workdir, progress=progress or None))
         sobol, posterior, posterior_note, reversed_ = _sobol_studies(lsq_ship, box, identified["lsq"], config, stage, common)
         mc_turning, mc_notes, mc_zigzag = _montecarlo_studies(identified, box, config, stage, common)
     provenance.samples["Sobol, box"] = (

@@ -56,7 +56,7 @@ from mmg.coefficients import Coefficients
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
-from mmg.simulate import DEFAULT_SAVE_INTERVAL, simulate
+from mmg.simulate import DEFAULT_SAVE_INTERVAL, RK4, simulate
 
 CHANNELS = ("psi", "r", "U")
 CHANNEL_UNITS = {"psi": "deg", "r": "deg/s", "U": "m/s"}
@@ -330,7 +330,7 @@ def prepare_run(run: xr.Dataset, ship: Ship, name: str | None = None, residual_i
 def simulate_prepared(ship: Ship, coefficients: Coefficients, prepared: PreparedRun, **options) -> xr.Dataset:
     """The replay of ``prepared`` for every sample of ``coefficients``, from its approach speed."""
     at_speed = ship.with_particulars(U0=prepared.approach_speed)
-    return simulate(at_speed, coefficients, prepared.replay, dt=prepared.dt, rudder_rate_deg_s=1e6, **options)
+    return simulate(at_speed, coefficients, prepared.replay, solver=RK4(prepared.dt), rudder_rate_deg_s=1e6, **options)
 
 
 def simulated_channels(traj: xr.Dataset, times: np.ndarray) -> dict:

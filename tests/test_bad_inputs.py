@@ -26,7 +26,7 @@ from mmg.indices import indices, zigzag_indices
 from mmg.manoeuvres import Turning, ZigZag
 from mmg.plausibility import PlausibilityWarning
 from mmg.ship import Particulars
-from mmg.simulate import simulate
+from mmg.simulate import RK4, simulate
 from mmg.virtual_tank import MeasurementModel, virtual_captive_test
 from reports.cli import main
 from uq.campaign import Campaign
@@ -78,7 +78,7 @@ def files(tmp_path_factory):
     put("notes.txt", "not a coefficient file\n")
 
     # a measured-run CSV from a coarse simulated turn, and its bad variants
-    traj = simulate(mmg.load_ship("kvlcc2-l7"), manoeuvre=Turning(35.0, until_heading_deg=400.0), dt=1.0,
+    traj = simulate(mmg.load_ship("kvlcc2-l7"), manoeuvre=Turning(35.0, until_heading_deg=400.0), solver=RK4(1.0),
                     save_interval=2.0)
     good = d / "run.csv"
     write_csv_run(traj, good)
@@ -330,7 +330,7 @@ def _ship():
 
 
 def _traj():
-    return simulate(_ship(), manoeuvre=Turning(35.0, until_heading_deg=200.0), dt=1.0)
+    return simulate(_ship(), manoeuvre=Turning(35.0, until_heading_deg=200.0), solver=RK4(1.0))
 
 
 # (call, documented exception, text the message must contain)
@@ -345,7 +345,7 @@ API_CASES = [
     (lambda f: simulate(_ship(), n_P=-3.0), ValueError, "n_P"),
     (lambda f: simulate(_ship(), n_P=np.nan), ValueError, "n_P"),
     (lambda f: simulate(_ship(), rudder_rate_deg_s=0), ValueError, "rudder rate"),
-    (lambda f: simulate(_ship(), dt=0), ValueError, "dt"),
+    (lambda f: simulate(_ship(), solver=RK4(0)), ValueError, "dt"),
     (lambda f: simulate(_ship(), coefficients={"N_r": 1}), TypeError, "coefficients"),
     (lambda f: Turning(120.0), ValueError, "rudder angle"),
     (lambda f: ZigZag(20.0, 20.0, first="middle"), ValueError, "first"),

@@ -14,7 +14,7 @@ import pytest
 import mmg
 from mmg.indices import indices
 from mmg.manoeuvres import Turning, ZigZag
-from mmg.simulate import simulate
+from mmg.simulate import RK4, simulate
 from uq.campaign import Campaign
 from uq.outputs import ManoeuvreModel
 
@@ -47,7 +47,7 @@ POOL = _pool()
 
 def _run(kind, coefficients):
     manoeuvre, step, save = CASES[kind]
-    return simulate(SHIP, coefficients, manoeuvre, dt=step * UNIT, save_interval=save * UNIT)
+    return simulate(SHIP, coefficients, manoeuvre, solver=RK4(step * UNIT), save_interval=save * UNIT)
 
 
 def _assert_same(kind, alone, batch, row, composition):
@@ -102,7 +102,7 @@ def test_campaign_outputs_do_not_depend_on_the_chunking(kind):
     outputs = ("overshoot_1_deg", "overshoot_2_deg", "reversal_3_time_s") if kind == "zigzag" else (
         "tactical_diameter_lpp", "steady_turning_diameter_lpp", "speed_ratio")
     model = ManoeuvreModel(SHIP, manoeuvre, outputs, ("psi_deg",), tuple(np.linspace(10.0, 200.0, 5)),
-                           dt=step * UNIT, save_interval=save * UNIT)
+                           solver=RK4(step * UNIT), save_interval=save * UNIT)
     rng = np.random.default_rng(7)
     inputs = POOL.select(rng.integers(0, POOL.n_samples, size=13))
     whole = Campaign(model, inputs, chunk_size=13).run("serial")
@@ -122,7 +122,7 @@ def test_pullout_indices_do_not_depend_on_the_batch():
     pool = POOL.select(np.array([0, 1, 2, 6, 7]))
 
     def run(c):
-        return pullout_indices(simulate(SHIP, c, manoeuvre, dt=0.25 * UNIT, save_interval=0.5 * UNIT))
+        return pullout_indices(simulate(SHIP, c, manoeuvre, solver=RK4(0.25 * UNIT), save_interval=0.5 * UNIT))
 
     alone = [run(pool.select(slice(i, i + 1))) for i in range(pool.n_samples)]
     rng = np.random.default_rng(3)

@@ -30,7 +30,7 @@ def synthetic_run(ship, truth, manoeuvre, hold_s=2.0, noise=NOISE, seed=0):
     p = ship.particulars
     step = REPLAY_STEP_LPP_U0[manoeuvre.name]
     dt = step * (p.Lpp / p.U0)  # as prepare_run computes it, to the last bit
-    closed = mmg.simulate(ship, truth, manoeuvre, dt=dt, save_interval=dt)
+    closed = mmg.simulate(ship, truth, manoeuvre, solver=mmg.RK4(dt), save_interval=dt)
     t, d = closed.time.values, closed.delta.values[0]
     kt, kd = rudder_knots(np.r_[0.0, t + hold_s], np.r_[0.0, d], 0.05, min_spacing=2.05 * dt)
     kt, keep = np.unique(np.round(kt / dt) * dt, return_index=True)
@@ -38,7 +38,7 @@ def synthetic_run(ship, truth, manoeuvre, hold_s=2.0, noise=NOISE, seed=0):
              if k in closed.attrs}
     law = RudderReplay(tuple(kt), tuple(np.degrees(kd[keep])), float(kt[-1]), step,
                        {**attrs, "execute_time": float(kt[1])})
-    run = mmg.simulate(ship, truth, law, dt=dt, rudder_rate_deg_s=1e6, save_interval=dt)
+    run = mmg.simulate(ship, truth, law, solver=mmg.RK4(dt), rudder_rate_deg_s=1e6, save_interval=dt)
     rng = np.random.default_rng(seed)
     for var, sigma in (("psi", math.radians(noise["psi"])), ("r", math.radians(noise["r"])), ("u", noise["U"])):
         run[var] = run[var] + sigma * rng.standard_normal(run[var].shape)

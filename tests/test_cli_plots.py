@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from mmg.manoeuvres import Turning, ZigZag, pull_out
-from mmg.simulate import simulate
+from mmg.simulate import RK4, simulate
 from mmg.trajectory import make_trajectory
 from reports import manoeuvre_plots as plots
 from reports.cli import main
@@ -23,7 +23,7 @@ def _synthetic(time, r, delta, attrs, u=1.0):
 
 def test_zigzag_plot_marks_the_heading_extremes_beyond_b(l7, tmp_path):
     # every saved point an RK4 state (a 0.05 s step), so the raw samples' extremes are the reference
-    traj = simulate(l7, manoeuvre=ZigZag(20.0, first="port"), dt=0.05, save_interval=0.05)
+    traj = simulate(l7, manoeuvre=ZigZag(20.0, first="port"), solver=RK4(0.05), save_interval=0.05)
     data = plots.plot_zigzag(traj, tmp_path / "zz.png")
     assert (tmp_path / "zz.png").stat().st_size > 0
     heading = np.degrees(traj["psi"].values[0])

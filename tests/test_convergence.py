@@ -18,11 +18,11 @@ import numpy as np
 import pytest
 
 import mmg
-from mmg.adaptive import simulate_adaptive
+from mmg.adaptive import Adaptive
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.integrate import crossing_time
 from mmg.manoeuvres import Turning, ZigZag
-from mmg.simulate import simulate
+from mmg.simulate import RK4, simulate
 
 TURNING = ("advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp")
 
@@ -36,7 +36,7 @@ def spread(ship, n, fraction=0.1, seed=5):
 
 @pytest.mark.parametrize("rudder", [35.0, -35.0, 10.0])
 def test_turning_indices_match_adaptive_solution(l7, rudder):
-    ref = turning_indices(simulate_adaptive(l7, manoeuvre=Turning(rudder)))
+    ref = turning_indices(simulate(l7, manoeuvre=Turning(rudder), solver=Adaptive()))
     rk4 = turning_indices(simulate(l7, manoeuvre=Turning(rudder)))
     for name in ("advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp"):
         assert np.isfinite(ref[name].values[0])
@@ -46,7 +46,7 @@ def test_turning_indices_match_adaptive_solution(l7, rudder):
 @pytest.mark.parametrize("angle,first", [(20.0, "starboard"), (20.0, "port"), (10.0, "starboard")])
 def test_zigzag_overshoots_match_adaptive_solution(l7, angle, first):
     man = ZigZag(angle, angle, first=first)
-    ref = zigzag_indices(simulate_adaptive(l7, manoeuvre=man))
+    ref = zigzag_indices(simulate(l7, manoeuvre=man, solver=Adaptive()))
     rk4 = zigzag_indices(simulate(l7, manoeuvre=man))
     a = ref.overshoot_deg.values[0, :3]
     b = rk4.overshoot_deg.values[0, :3]
@@ -67,9 +67,9 @@ def test_zigzag_over_coefficient_spreads_match_adaptive_solution(l7, angle, step
     coef = spread(l7, 4)
     man = ZigZag(angle, angle)
     unit = l7.particulars.Lpp / l7.particulars.U0
-    ref = np.array([zigzag_indices(simulate_adaptive(l7, coef.select([i]), manoeuvre=man)).overshoot_deg.values[0, :3]
+    ref = np.array([zigzag_indices(simulate(l7, coef.select([i]), man, solver=Adaptive())).overshoot_deg.values[0, :3]
                     for i in range(coef.n_samples)])
-    rk4 = zigzag_indices(simulate(l7, coef, man, dt=None if step is None else step * unit)).overshoot_deg.values[:, :3]
+    rk4 = zigzag_indices(simulate(l7, coef, man, solver=RK4(None if step is None else step * unit))).overshoot_deg.values[:, :3]
     assert np.isfinite(ref).all() and np.isfinite(rk4).all()
     np.testing.assert_allclose(rk4, ref, atol=0.05, rtol=0)
 
@@ -79,7 +79,7 @@ def test_turning_over_coefficient_spreads_match_adaptive_solution(l7):
     man = Turning(35.0, until_heading_deg=360.0)
     rk4 = turning_indices(simulate(l7, coef, man))
     for i in range(coef.n_samples):
-        ref = turning_indices(simulate_adaptive(l7, coef.select([i]), manoeuvre=man))
+        ref = turning_indices(simulate(l7, coef.select([i]), man, solver=Adaptive()))
         for name in TURNING[:3]:
             assert abs(float(rk4[name][i] - ref[name][0])) < 1e-3, (i, name)
 
@@ -120,7 +120,7 @@ def test_series_at_the_default_step_match_adaptive_solution(l7):
 
     man = ZigZag(20.0, 20.0)
     unit = l7.particulars.Lpp / l7.particulars.U0
-    ref = simulate_adaptive(l7, manoeuvre=man, save_interval=0.01 * unit)
+    ref = simulate(l7, manoeuvre=man, solver=Adaptive(), save_interval=0.01 * unit)
     grid = np.linspace(0.0, 0.95 * float(ref.time[-1]), 121)[1:]
     model = ManoeuvreModel(l7, man, outputs=(), series=("psi_deg", "r_deg_s"), time=tuple(grid))
     got = model(l7.coefficients)
@@ -135,7 +135,7 @@ def test_trial_zigzag_with_a_reversal_delay_matches_adaptive_solution(l7):
     from mmg.procedure import TrialZigZag
 
     man = TrialZigZag(20.0, 20.0, heading_offset_deg=-1.0, reversal_delay_s=0.28)
-    ref = zigzag_indices(simulate_adaptive(l7, manoeuvre=man)).overshoot_deg.values[0, :3]
+    ref = zigzag_indices(simulate(l7, manoeuvre=man, solver=Adaptive())).overshoot_deg.values[0, :3]
     rk4 = zigzag_indices(simulate(l7, manoeuvre=man)).overshoot_deg.values[0, :3]
     assert np.isfinite(ref).all() and np.isfinite(rk4).all()
     np.testing.assert_allclose(rk4, ref, atol=0.05, rtol=0)

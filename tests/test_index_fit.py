@@ -18,7 +18,7 @@ FINE = 0.01  # s: step and save interval of the synthetic trials, so the rudder'
 
 
 def trial(ship, coefficients, manoeuvre, facility="synthetic"):
-    run = mmg.simulate(ship, coefficients, manoeuvre, dt=FINE, save_interval=FINE)
+    run = mmg.simulate(ship, coefficients, manoeuvre, solver=mmg.RK4(FINE), save_interval=FINE)
     run.attrs.update({"U0": ship.particulars.U0, "facility": facility, "execute_time": 0.0,
                       "source": f"synthetic {manoeuvre.name}"})
     return run
@@ -47,8 +47,8 @@ def test_a_known_procedure_is_measured_back(l7, offset, delay):
 def test_delay_adds_the_heading_run_during_it_to_the_first_overshoot(l7):
     """A delay tau lets the heading run |r| tau past b before the rudder moves: the first overshoot grows
     by at least that (the yaw rate at the check is the least it keeps while the rudder comes over)."""
-    plain = mmg.simulate(l7, None, ZigZag(20, 5), dt=FINE, save_interval=FINE)
-    late = mmg.simulate(l7, None, TrialZigZag(20, 5, reversal_delay_s=0.3), dt=FINE, save_interval=FINE)
+    plain = mmg.simulate(l7, None, ZigZag(20, 5), solver=mmg.RK4(FINE), save_interval=FINE)
+    late = mmg.simulate(l7, None, TrialZigZag(20, 5, reversal_delay_s=0.3), solver=mmg.RK4(FINE), save_interval=FINE)
     ix = mmg.zigzag_indices(plain)
     t_check = float(ix["reversal_time_s"].values[0, 0])
     r_check = abs(float(plain["r"].interp(time=t_check).values[0]))

@@ -6,12 +6,12 @@ import pytest
 
 import mmg
 from mmg import backends
-from mmg.adaptive import simulate_adaptive
+from mmg.adaptive import Adaptive
 from mmg.forces import mmg_forces, self_propulsion_rps
 from mmg.indices import turning_indices, zigzag_indices
 from mmg.integrate import rk4_step, rk4_step_split
 from mmg.manoeuvres import Turning, ZigZag
-from mmg.simulate import simulate
+from mmg.simulate import RK4, Execution, simulate
 
 HAVE_NUMBA = backends.numba_available()
 HAVE_TORCH = backends.torch_available()
@@ -41,7 +41,7 @@ def batch(l7):
 
 
 def _turn(l7, coef, n_P, backend, **kw):
-    return simulate(l7, coef, Turning(35.0, until_heading_deg=360), n_P=n_P, backend=backend, **kw)
+    return simulate(l7, coef, Turning(35.0, until_heading_deg=360), n_P=n_P, execution=Execution(backend, **kw))
 
 
 @pytest.fixture(scope="module")
@@ -70,8 +70,8 @@ def test_backend_turning_indices_match_numpy(l7, batch, reference_turn, backend)
 def test_backend_zigzag_overshoots_match_numpy(l7, backend):
     coef = perturbed(l7, 30, seed=4)
     man = ZigZag(20.0, 20.0)
-    ref = zigzag_indices(simulate(l7, coef, man, backend="numpy"))
-    ours = zigzag_indices(simulate(l7, coef, man, backend=backend))
+    ref = zigzag_indices(simulate(l7, coef, man, execution=Execution("numpy")))
+    ours = zigzag_indices(simulate(l7, coef, man, execution=Execution(backend)))
     np.testing.assert_allclose(ours.overshoot_deg.values, ref.overshoot_deg.values, rtol=0, atol=1e-9)
     np.testing.assert_allclose(ours.reversal_time_s.values, ref.reversal_time_s.values, rtol=0, atol=1e-9)
 
@@ -81,8 +81,8 @@ def test_threads_share_a_batch_without_changing_it(l7, backend):
     """Shares integrated on separate threads stop at their own time, then run on to the batch's."""
     coef = perturbed(l7, 3 * 256 + 7, sd=0.05, seed=2)  # three shares; their last samples finish apart
     man = ZigZag(20.0, 20.0)
-    one = simulate(l7, coef, man, backend=backend, threads=1)
-    three = simulate(l7, coef, man, backend=backend, threads=3)
+    one = simulate(l7, coef, man, execution=Execution(backend, threads=1))
+    three = simulate(l7, coef, man, execution=Execution(backend, threads=3))
     np.testing.assert_array_equal(three.time.values, one.time.values)
     for name in ("u", "v", "r", "x", "y", "psi", "delta"):
         np.testing.assert_array_equal(three[name].values, one[name].values, err_msg=name)
@@ -94,8 +94,8 @@ def test_fast_turning_step_matches_adaptive_solution(l7, rudder):
     """The step the throughput benchmark uses keeps the 1e-3 Lpp agreement (the ramp's corner is
     a step boundary, so RK4 keeps its order)."""
     unit = l7.particulars.Lpp / l7.particulars.U0
-    ref = turning_indices(simulate_adaptive(l7, manoeuvre=Turning(rudder)))
-    fast = turning_indices(simulate(l7, manoeuvre=Turning(rudder), dt=FAST_TURNING_STEP * unit))
+    ref = turning_indices(simulate(l7, manoeuvre=Turning(rudder), solver=Adaptive()))
+    fast = turning_indices(simulate(l7, manoeuvre=Turning(rudder), solver=RK4(FAST_TURNING_STEP * unit)))
     for name in TURNING:
         assert abs(float(fast[name][0] - ref[name][0])) < 1e-3, name
     for name in TURNING[:3]:  # away from the run's end the step error is far smaller
@@ -125,7 +125,7 @@ def test_auto_falls_back_to_numpy(l7, monkeypatch):
     with pytest.raises(ValueError, match="runs the MMG force model .* only"):
         backends.resolve_backend("numba", wrapped)
     with pytest.raises(ValueError, match="unknown backend 'cuda'"):
-        simulate(l7, manoeuvre=Turning(35.0, until_heading_deg=90), backend="cuda")
+        simulate(l7, manoeuvre=Turning(35.0, until_heading_deg=90), execution=Execution("cuda"))
     monkeypatch.setattr(backends, "numba_available", lambda: False)
     assert backends.resolve_backend("auto") == "numpy"
     with pytest.raises(ValueError, match="pip install numba"):

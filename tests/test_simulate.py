@@ -6,7 +6,7 @@ import pytest
 import mmg
 from mmg.forces import mmg_forces, self_propulsion_rps
 from mmg.manoeuvres import Straight, Turning, ZigZag
-from mmg.simulate import simulate
+from mmg.simulate import RK4, simulate
 
 
 def test_self_propulsion_point_balances_surge_force(l7):
@@ -47,9 +47,9 @@ def test_batch_sample_equals_single_run(l7):
     batch = mmg.Coefficients(base.names, base.values * (1 + 0.05 * rng.standard_normal((5, len(base.names)))))
     # a step finer than the default, for over 100 common saved times; reversals still fall inside steps
     dt = 0.1 * l7.particulars.Lpp / l7.particulars.U0
-    together = simulate(l7, batch, ZigZag(20, 20), dt=dt)
+    together = simulate(l7, batch, ZigZag(20, 20), solver=RK4(dt))
     for i in (0, 3):
-        alone = simulate(l7, batch.select([i]), ZigZag(20, 20), dt=dt)
+        alone = simulate(l7, batch.select([i]), ZigZag(20, 20), solver=RK4(dt))
         # the lone run stops at its own finish, the batch at the last sample's: compare common times
         common = np.intersect1d(together.time.values, alone.time.values)
         assert common.size > 100

@@ -17,7 +17,7 @@ import mmg
 from mmg.coefficients import Coefficients
 from mmg.manoeuvres import ZigZag
 from uq.analytic import Linear, Slowed
-from uq.campaign import Campaign, CampaignError, fingerprint
+from uq.campaign import Campaign, CampaignError, CampaignOptions, fingerprint
 from uq.montecarlo import montecarlo_campaign
 from uq.sobol import run_sobol
 from uq.space import ParameterSpace
@@ -87,14 +87,15 @@ _KILLED_SCRIPT = textwrap.dedent("""
     import numpy as np
     from mmg.coefficients import Coefficients
     from uq.analytic import Linear, Slowed
+    from uq.campaign import CampaignOptions
     from uq.montecarlo import montecarlo_campaign
     from uq.space import ParameterSpace
 
     if __name__ == "__main__":
         space = ParameterSpace.from_spread(Coefficients(("p", "q"), np.array([1.0, 2.0])), 0.2, kind="normal")
         model = Slowed(Linear(("p", "q"), (2.0, -1.0), intercept=0.5, time=(0.0, 1.0)), delay_s=0.15)
-        montecarlo_campaign(model, space, 80, seed=9, chunk_size=10, executor="serial", workdir=sys.argv[1],
-                            progress=None, name="killed")
+        montecarlo_campaign(model, space, 80, seed=9, name="killed",
+                            options=CampaignOptions(10, "serial", workdir=sys.argv[1], progress=None))
 """)
 
 
@@ -117,11 +118,11 @@ def test_a_campaign_killed_midway_resumes_to_the_uninterrupted_numbers(tmp_path)
 
     space = ParameterSpace.from_spread(Coefficients(("p", "q"), np.array([1.0, 2.0])), 0.2, kind="normal")
     slowed = Slowed(LINEAR, delay_s=0.15)
-    resumed = montecarlo_campaign(slowed, space, 80, seed=9, chunk_size=10, executor="serial", workdir=work,
-                                  progress=None, name="killed")
+    resumed = montecarlo_campaign(slowed, space, 80, seed=9, name="killed",
+                                  options=CampaignOptions(10, "serial", workdir=work, progress=None))
     assert len(list(work.glob("*/chunk-*.nc"))) == 8
-    uninterrupted = montecarlo_campaign(LINEAR, space, 80, seed=9, chunk_size=10, executor="serial",
-                                        progress=None, name="killed")
+    uninterrupted = montecarlo_campaign(LINEAR, space, 80, seed=9, name="killed",
+                                        options=CampaignOptions(10, "serial", progress=None))
     xr.testing.assert_identical(resumed, uninterrupted)
 
 
@@ -155,9 +156,8 @@ def test_dask_gives_the_same_sobol_indices_as_the_local_pool(dask_cluster):
     ship = mmg.load_ship("kvlcc2-l7")
     space = ParameterSpace.from_spread(ship.coefficients, 0.1, names=("Y_v", "N_r"))
     args = (ship, ZigZag(20, 20), space, 8, 1)
-    kwargs = dict(chunk_size=16, progress=None, n_times=10)
-    local = run_sobol(*args, executor="local", workers=2, **kwargs)
-    dask = run_sobol(*args, scheduler=dask_cluster.scheduler_address, **kwargs)
+    local = run_sobol(*args, n_times=10, options=CampaignOptions(16, "local", workers=2, progress=None))
+    dask = run_sobol(*args, n_times=10, options=CampaignOptions(16, scheduler=dask_cluster.scheduler_address, progress=None))
     assert dask.attrs["executor"].startswith("dask")
     xr.testing.assert_identical(_without_executor(local), _without_executor(dask))
     assert {"S1", "ST", "S1_series", "ST_group"} <= set(dask.data_vars)
@@ -167,7 +167,7 @@ def test_dask_gives_the_same_monte_carlo_as_serial(dask_cluster):
     from distributed import Client
 
     space = _linear_space()
-    serial = montecarlo_campaign(LINEAR, space, 100, seed=4, chunk_size=16, executor="serial", progress=None)
+    serial = montecarlo_campaign(LINEAR, space, 100, seed=4, options=CampaignOptions(16, "serial", progress=None))
     with Client(dask_cluster) as client:
-        dask = montecarlo_campaign(LINEAR, space, 100, seed=4, chunk_size=16, scheduler=client, progress=None)
+        dask = montecarlo_campaign(LINEAR, space, 100, seed=4, options=CampaignOptions(16, scheduler=client, progress=None))
     xr.testing.assert_identical(serial, dask)

@@ -8,6 +8,7 @@ import mmg
 from mmg.coefficients import Coefficients
 from mmg.manoeuvres import ZigZag
 from uq.analytic import Linear
+from uq.campaign import CampaignOptions
 from uq.montecarlo import montecarlo_campaign, run_montecarlo
 from uq.space import ParameterSpace
 
@@ -24,7 +25,7 @@ def _linear_case():
 def test_linear_model_mean_and_variance_within_their_sampling_error():
     space, model, mean, cov = _linear_case()
     n = 4096
-    ds = montecarlo_campaign(model, space, n, seed=11, chunk_size=1000, executor="serial", progress=None)
+    ds = montecarlo_campaign(model, space, n, seed=11, options=CampaignOptions(1000, "serial", progress=None))
     true_mean, true_var = model.moments(mean, cov)
     y = ds.sel(output="y")
     # the reported standard errors agree with the theoretical ones of a normal output ...
@@ -45,8 +46,8 @@ def test_linear_model_mean_and_variance_within_their_sampling_error():
 
 def test_monte_carlo_rows_do_not_depend_on_chunking():
     space, model, _, _ = _linear_case()
-    a = montecarlo_campaign(model, space, 300, seed=5, chunk_size=300, executor="serial", progress=None)
-    b = montecarlo_campaign(model, space, 300, seed=5, chunk_size=7, executor="serial", progress=None)
+    a = montecarlo_campaign(model, space, 300, seed=5, options=CampaignOptions(300, "serial", progress=None))
+    b = montecarlo_campaign(model, space, 300, seed=5, options=CampaignOptions(7, "serial", progress=None))
     xr.testing.assert_equal(a, b)
     whole = space.sample(5000, seed=5)
     np.testing.assert_array_equal(whole.values[4090:4200], space.sample_rows(4090, 4200, seed=5).values)
@@ -64,7 +65,7 @@ def test_ensemble_space_draws_only_its_members():
 def tiny_zigzag():
     ship = mmg.load_ship("kvlcc2-l7")
     space = ParameterSpace.from_spread(ship.coefficients, "10%", names=("Y_v", "N_r", "a_H"))
-    kwargs = dict(chunk_size=16, executor="serial", progress=None, n_times=30)
+    kwargs = dict(options=CampaignOptions(16, "serial", progress=None), n_times=30)
     return ship, space, kwargs, run_montecarlo(ship, ZigZag(20, 20), space, 16, seed=3, **kwargs)
 
 

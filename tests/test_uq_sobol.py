@@ -8,15 +8,18 @@ import pytest
 
 from mmg.coefficients import Coefficients
 from uq.analytic import Ishigami, Linear
+from uq.campaign import CampaignOptions
 from uq.sobol import TooManyFailures, sobol_campaign, sobol_design
 from uq.space import ParameterSpace
+
+SERIAL = CampaignOptions(executor="serial", progress=None)
 
 
 @pytest.fixture(scope="module")
 def ishigami_result():
     f = Ishigami()
     space = ParameterSpace.from_bounds(f.base(), f.bounds())
-    return sobol_campaign(f, space, 2048, seed=1, chunk_size=2048, executor="local", workers=2, progress=None)
+    return sobol_campaign(f, space, 2048, seed=1, options=CampaignOptions(2048, "local", workers=2, progress=None))
 
 
 def test_ishigami_analytic_values_are_the_published_ones():
@@ -64,7 +67,7 @@ def _correlated_linear():
 def test_decorrelated_coordinates_and_groups_of_a_correlated_linear_model():
     space, model, cov, w = _correlated_linear()
     groups = {"A": ("a1", "a2"), "B": ("b1", "b2")}
-    ds = sobol_campaign(model, space, 1024, seed=2, groups=groups, chunk_size=4096, executor="serial", progress=None)
+    ds = sobol_campaign(model, space, 1024, seed=2, groups=groups, options=CampaignOptions(4096, "serial", progress=None))
     ds = ds.sel(output="y")
     var = w @ cov @ w
     # coordinate z_i contributes (L' w)_i^2 of the variance: additive, so S1 = ST
@@ -102,7 +105,7 @@ class _FailsAtHighX1:
 def test_sobol_refuses_when_too_many_runs_fail_and_says_how_to_narrow():
     model = _FailsAtHighX1(0.97)
     with pytest.raises(TooManyFailures) as info:
-        sobol_campaign(model, _failing_linear_space(), 256, seed=1, executor="serial", progress=None)
+        sobol_campaign(model, _failing_linear_space(), 256, seed=1, options=SERIAL)
     message = str(info.value)
     assert "samples" in message and "failed" in message and "narrow the space" in message
     assert "high x1" in message and "--max-failed" in message
@@ -110,7 +113,7 @@ def test_sobol_refuses_when_too_many_runs_fail_and_says_how_to_narrow():
 
 def test_sobol_below_the_threshold_drops_failed_blocks_and_reports_them():
     model = _FailsAtHighX1(0.995)
-    ds = sobol_campaign(model, _failing_linear_space(), 256, seed=1, executor="serial", max_failed=0.05, progress=None)
+    ds = sobol_campaign(model, _failing_linear_space(), 256, seed=1, max_failed=0.05, options=SERIAL)
     assert 0 < ds.attrs["n_failed"] and ds.attrs["failed_share"] <= 0.05
     n_used = int(ds["n_used"].sel(output="y"))
     assert 0 < n_used < 256
@@ -120,7 +123,7 @@ def test_sobol_below_the_threshold_drops_failed_blocks_and_reports_them():
 def test_second_order_on_request_finds_the_ishigami_x1_x3_interaction():
     f = Ishigami()
     space = ParameterSpace.from_bounds(f.base(), f.bounds())
-    ds = sobol_campaign(f, space, 1024, seed=1, second_order=True, executor="serial", progress=None).sel(output="y")
+    ds = sobol_campaign(f, space, 1024, seed=1, second_order=True, options=SERIAL).sel(output="y")
     assert ds.attrs["n_runs"] == 1024 * (2 * 3 + 2)
     s13 = ds["S2"].sel(parameter="x1", parameter_2="x3")
     truth = Ishigami().indices()["ST"][2]  # x3 acts only through its interaction with x1
@@ -132,7 +135,7 @@ def test_time_resolved_indices_come_over_series_parameter_time():
     base = Coefficients(("a", "b"), np.zeros(2))
     space = ParameterSpace.from_bounds(base, {"a": (0.0, 1.0), "b": (0.0, 2.0)})
     model = Linear(("a", "b"), (1.0, 1.0), time=(0.0, 1.0, 2.0))
-    ds = sobol_campaign(model, space, 256, seed=1, second_order=True, executor="serial", progress=None)
+    ds = sobol_campaign(model, space, 256, seed=1, second_order=True, options=SERIAL)
     assert ds["S1_series"].dims == ("series", "parameter", "time")
     assert ds["S2_series"].dims == ("series", "parameter", "time", "parameter_2")
     # y_t = y t: at t = 0 the output is constant (no indices), later the same shares as y: 1/5 and 4/5

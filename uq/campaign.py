@@ -535,6 +535,40 @@ class Campaign:
         return out.assign_coords(sample=np.arange(self.n_samples))
 
 
+@dataclasses.dataclass(frozen=True)
+class CampaignOptions:
+    """How a Sobol or Monte Carlo campaign runs; its numbers do not depend on any of these.
+
+    ``chunk_size``: samples per task. ``executor``: ``"serial"``, ``"local"`` (a pool of ``workers``
+    processes, default every core) or an open :class:`Executor`; ``scheduler``: a Dask address or
+    ``distributed.Client`` (then the cluster runs it). ``workdir``: keeps the finished chunks for a
+    resume; ``lock_timeout`` [s]: how long to wait for another campaign on the same folder (default:
+    as long as it takes). ``progress``: see :func:`resolve_progress`.
+    """
+
+    chunk_size: int = DEFAULT_CHUNK_SIZE
+    executor: str | Executor = "local"
+    scheduler: object = None
+    workers: int | None = None
+    workdir: str | Path | None = None
+    progress: object = "auto"
+    lock_timeout: float | None = None
+
+    def campaign(self, model: Callable, inputs, name: str, **keys) -> Campaign:
+        """A :class:`Campaign` of ``model`` over ``inputs`` with these chunks, folder and lock."""
+        return Campaign(model, inputs, chunk_size=self.chunk_size, workdir=self.workdir, name=name,
+                        lock_timeout=self.lock_timeout, **keys)
+
+    def open(self):
+        """The open :class:`Executor` (context manager)."""
+        return executor_for(self.executor, self.scheduler, self.workers)
+
+    def run(self, campaign: Campaign, manifest: dict, executor=None) -> xr.Dataset:
+        """``campaign`` run on ``executor`` (default: this one, opened only if a chunk is pending)."""
+        ex = (self.executor, self.scheduler, self.workers) if executor is None else (executor, None, None)
+        return campaign.run(*ex, progress=resolve_progress(self.progress, campaign.name), manifest=manifest)
+
+
 # --- results -----------------------------------------------------------------------------
 
 BOOKKEEPING = ("diverged", "diverged_reason")

@@ -24,7 +24,7 @@ import xarray as xr
 from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
-from uq.campaign import BOOKKEEPING, DEFAULT_CHUNK_SIZE, Campaign, failed_samples, fingerprint, netcdf_attrs, resolve_progress
+from uq.campaign import BOOKKEEPING, CampaignOptions, failed_samples, fingerprint, netcdf_attrs
 from uq.outputs import MONTECARLO_SERIES, manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
@@ -163,28 +163,23 @@ def montecarlo_campaign(
     percentiles=PERCENTILES,
     keep_samples: bool = True,
     convergence: bool = True,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    executor="local",
-    scheduler=None,
-    workers: int | None = None,
-    workdir=None,
-    progress="auto",
+    options: CampaignOptions | None = None,
     name: str = "montecarlo",
     attrs: dict | None = None,
 ) -> xr.Dataset:
     """``n`` random samples of ``space`` (seeded) through ``model``; the statistics of :func:`summarize`.
 
     With ``keep_samples`` the result also holds every sample's outputs (over ``sample``) and the
-    varied coefficients (``coefficients`` over ``sample, parameter``).
+    varied coefficients (``coefficients`` over ``sample, parameter``). ``options``: how the campaign
+    runs (:class:`uq.campaign.CampaignOptions`).
     """
+    options = CampaignOptions() if options is None else options
     n, seed = int(n), check_seed(seed)
     if n < 2:
         raise ValueError(f"a Monte Carlo needs at least 2 samples, got {n}")
     inputs = lambda start, stop: space.sample_rows(start, stop, seed)  # noqa: E731 (runs in this process only)
-    campaign = Campaign(model, inputs, chunk_size=chunk_size, workdir=workdir, name=name, n_samples=n,
-                        key=fingerprint(model, space.describe(), seed, n))
-    samples = campaign.run(executor, scheduler, workers, progress=resolve_progress(progress, name),
-                           manifest={"space": space.describe(), "n": n, "seed": seed})
+    campaign = options.campaign(model, inputs, name, n_samples=n, key=fingerprint(model, space.describe(), seed, n))
+    samples = options.run(campaign, {"space": space.describe(), "n": n, "seed": seed})
     failed = failed_samples(samples)
     diverged = int(samples["diverged"].values.sum()) if "diverged" in samples else 0
     ds = summarize(samples, percentiles, convergence)
@@ -225,18 +220,13 @@ def run_montecarlo(
     space: ParameterSpace,
     n: int,
     seed: int,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    scheduler=None,
-    workdir=None,
-    progress="auto",
     *,
     outputs: tuple[str, ...] | None = None,
     series: tuple[str, ...] | None = MONTECARLO_SERIES,
     n_times: int = 200,
     percentiles=PERCENTILES,
     keep_samples: bool = True,
-    executor="local",
-    workers: int | None = None,
+    options: CampaignOptions | None = None,
 ) -> xr.Dataset:
     """Monte Carlo of a manoeuvre's outputs (:mod:`uq.outputs`) over ``space``, for ``ship``: index
     distributions, trajectory bands of x, y, psi, r on ``n_times`` points, their convergence with N,
@@ -244,6 +234,4 @@ def run_montecarlo(
     ship = load_ship(ship) if isinstance(ship, str) else ship
     model = manoeuvre_model(ship, manoeuvre, outputs, series, n_times)
     return montecarlo_campaign(model, space, n, seed, percentiles=percentiles, keep_samples=keep_samples,
-                               chunk_size=chunk_size, executor=executor, scheduler=scheduler, workers=workers,
-                               workdir=workdir, progress=progress, name=f"montecarlo-{manoeuvre.name}",
-                               attrs=model.describe())
+                               options=options, name=f"montecarlo-{manoeuvre.name}", attrs=model.describe())

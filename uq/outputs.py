@@ -30,7 +30,7 @@ from mmg.forces import mmg_forces
 from mmg.indices import STEADY_RUN_DEG, turning_indices, zigzag_indices
 from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
 from mmg.ship import Ship
-from mmg.simulate import DEFAULT_SAVE_INTERVAL, simulate
+from mmg.simulate import DEFAULT_SAVE_INTERVAL, RK4, simulate
 from mmg.trajectory import earth_velocities
 
 TURNING_OUTPUTS = (
@@ -206,7 +206,7 @@ def _zigzag_columns(idx: xr.Dataset, names: tuple[str, ...]) -> dict[str, tuple[
 class ManoeuvreModel:
     """``model(coefficients) -> Dataset`` over ``sample``: the manoeuvre's outputs for each sample.
 
-    ``time`` [s] is the grid of the ``series`` outputs; ``dt`` and ``save_interval`` [s] go to
+    ``time`` [s] is the grid of the ``series`` outputs; ``solver`` and ``save_interval`` [s] go to
     :func:`mmg.simulate.simulate` (default: the simulator's, shown converged by its tests).
     """
 
@@ -215,7 +215,7 @@ class ManoeuvreModel:
     outputs: tuple[str, ...]
     series: tuple[str, ...] = ()
     time: tuple[float, ...] = ()
-    dt: float | None = None
+    solver: RK4 = RK4()
     save_interval: float | None = None
 
     def __post_init__(self):
@@ -254,9 +254,9 @@ class ManoeuvreModel:
             p = self.ship.particulars
             unit = p.Lpp / p.U0
             save = self.save_interval if self.save_interval is not None else DEFAULT_SAVE_INTERVAL * unit
-            step = self.dt if self.dt is not None else self.manoeuvre.default_step * unit
+            step = self.solver.seconds(self.manoeuvre, unit)
             manoeuvre = RunAtLeast(manoeuvre, self.time[-1] + 2.0 * max(save, step))
-        return simulate(self.ship, coefficients, manoeuvre, dt=self.dt, save_interval=self.save_interval)
+        return simulate(self.ship, coefficients, manoeuvre, solver=self.solver, save_interval=self.save_interval)
 
     def __call__(self, coefficients: Coefficients) -> xr.Dataset:
         traj = self.simulate(coefficients)
@@ -317,7 +317,7 @@ def manoeuvre_model(
     outputs: tuple[str, ...] | None = None,
     series: tuple[str, ...] | None = None,
     n_times: int = 40,
-    dt: float | None = None,
+    solver: RK4 = RK4(),
     save_interval: float | None = None,
 ) -> ManoeuvreModel:
     """A :class:`ManoeuvreModel` with default outputs, its series on ``n_times`` points over the
@@ -325,4 +325,4 @@ def manoeuvre_model(
     outputs = default_outputs(manoeuvre) if outputs is None else tuple(outputs)
     series = () if series is None else tuple(series)
     grid = time_grid(ship, manoeuvre, n_times) if series else ()
-    return ManoeuvreModel(ship, manoeuvre, outputs, series, tuple(grid), dt, save_interval)
+    return ManoeuvreModel(ship, manoeuvre, outputs, series, tuple(grid), solver, save_interval)

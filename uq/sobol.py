@@ -42,7 +42,7 @@ from SALib.sample import sobol as sobol_sample
 from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
-from uq.campaign import BOOKKEEPING, DEFAULT_CHUNK_SIZE, Campaign, executor_for, failed_samples, netcdf_attrs, resolve_progress
+from uq.campaign import BOOKKEEPING, CampaignOptions, failed_samples, netcdf_attrs
 from uq.outputs import SOBOL_SERIES, manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
@@ -292,12 +292,7 @@ def sobol_campaign(
     max_failed: float = DEFAULT_MAX_FAILED,
     num_resamples: int = DEFAULT_RESAMPLES,
     conf_level: float = 0.95,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    executor="local",
-    scheduler=None,
-    workers: int | None = None,
-    workdir=None,
-    progress="auto",
+    options: CampaignOptions | None = None,
     name: str = "sobol",
     attrs: dict | None = None,
 ) -> xr.Dataset:
@@ -305,8 +300,9 @@ def sobol_campaign(
 
     ``groups``: None (coordinates only), True (:data:`mmg.coefficients.GROUPS`) or a mapping
     ``{group: coefficient names}``; group indices come as ``S1_group`` ... over ``(output, group)``.
-    ``executor``/``scheduler``/``workers``/``chunk_size``/``workdir``: see :mod:`uq.campaign`.
+    ``options``: how the campaign runs (:class:`uq.campaign.CampaignOptions`).
     """
+    options = CampaignOptions() if options is None else options
     n, seed = _check_n(n), check_seed(seed)
     if not 0 <= max_failed < 1:
         raise ValueError(f"max_failed is a share of runs in [0, 1), got {max_failed}")
@@ -315,14 +311,13 @@ def sobol_campaign(
     designs = [("parameter", None)] + ([("group", labels)] if labels else [])
     results = []
     counts = {}
-    with executor_for(executor, scheduler, workers) as ex:
+    with options.open() as ex:
         for factor, group_labels in designs:
             u, inputs = sobol_design(space, n, seed, second_order, group_labels)
             label = f"{name}-{factor}s" if labels else name
-            campaign = Campaign(model, inputs, chunk_size=chunk_size, workdir=workdir, name=label)
-            outputs = campaign.run(ex, progress=resolve_progress(progress, label),
-                                   manifest={"space": space.describe(), "n": n, "seed": seed, "second_order": second_order,
-                                             "groups": group_labels})
+            campaign = options.campaign(model, inputs, label)
+            outputs = options.run(campaign, {"space": space.describe(), "n": n, "seed": seed,
+                                             "second_order": second_order, "groups": group_labels}, ex)
             counts[factor] = check_failures(outputs, u, list(space.names), max_failed, campaign.folder)
             problem = space.unit_problem(group_labels)
             ds = analyze(outputs, problem, second_order, num_resamples, conf_level, seed, factor, executor=ex)
@@ -386,12 +381,8 @@ def run_sobol(
     space: ParameterSpace,
     n: int,
     seed: int,
-    second_order: bool = False,
-    chunk_size: int = DEFAULT_CHUNK_SIZE,
-    scheduler=None,
-    workdir=None,
-    progress="auto",
     *,
+    second_order: bool = False,
     groups=True,
     outputs: tuple[str, ...] | None = None,
     series: tuple[str, ...] | None = None,
@@ -399,8 +390,7 @@ def run_sobol(
     max_failed: float = DEFAULT_MAX_FAILED,
     num_resamples: int = DEFAULT_RESAMPLES,
     conf_level: float = 0.95,
-    executor="local",
-    workers: int | None = None,
+    options: CampaignOptions | None = None,
 ) -> xr.Dataset:
     """Sobol indices of a manoeuvre's outputs (:mod:`uq.outputs`) over ``space``, for ``ship``.
 
@@ -413,8 +403,7 @@ def run_sobol(
     if groups is True and len(set(space.groups())) < 2:
         groups = None
     return sobol_campaign(model, space, n, seed, second_order=second_order, groups=groups, max_failed=max_failed,
-                          num_resamples=num_resamples, conf_level=conf_level, chunk_size=chunk_size, executor=executor,
-                          scheduler=scheduler, workers=workers, workdir=workdir, progress=progress,
+                          num_resamples=num_resamples, conf_level=conf_level, options=options,
                           name=f"sobol-{manoeuvre.name}", attrs=model.describe())
 
 
