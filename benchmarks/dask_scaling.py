@@ -80,24 +80,24 @@ def _model(step: float) -> TimedModel:
 
 def campaign_parts(n: int, chunk_size: int, step: float, seed: int):
     import mmg
-    from uq.campaign import Campaign
+    from uq.campaign import Campaign, CampaignOptions
     from uq.space import ParameterSpace
 
     space = ParameterSpace.from_spread(mmg.load_ship("kvlcc2-l7").coefficients, "10%")
     model = _model(step)
     inputs = functools.partial(space.sample_rows, seed=seed)
 
-    def make():
-        return Campaign(model, lambda a, b: inputs(a, b), chunk_size=chunk_size, name="dask-scaling",
-                        n_samples=n, key=f"dask-scaling-{n}-{seed}")
+    def make(**run_kw):
+        return Campaign(model, lambda a, b: inputs(a, b), CampaignOptions(chunk_size, progress=None, **run_kw),
+                        name="dask-scaling", n_samples=n, key=f"dask-scaling-{n}-{seed}")
 
     return make
 
 
 def measure(make_campaign, label: str, n_workers: int, **run_kw) -> dict:
-    campaign = make_campaign()
+    campaign = make_campaign(**run_kw)
     t0 = time.perf_counter()
-    out = campaign.run(**run_kw)
+    out = campaign.run()
     wall = time.perf_counter() - t0
     busy = float(out["task_compute_s"].sum())
     tasks = campaign.n_chunks

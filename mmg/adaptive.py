@@ -33,7 +33,7 @@ class Adaptive:
         p, coef, rtol, method = pb.particulars, pb.coefficients, self.rtol, self.method
         if coef.n_samples != 1:
             raise ValueError("the adaptive solver runs one coefficient sample at a time")
-        if pb.no_point[0]:
+        if np.isnan(pb.n_P[0]):
             raise ValueError("the adaptive solver's sample has no self-propulsion point: pass n_P")
         m = pb.manoeuvre.prepared(p.Lpp, p.U0)
         field = VectorField(p, coef, pb.force_model)

@@ -11,6 +11,7 @@ to NaN; it never disturbs the others.
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 
@@ -38,50 +39,28 @@ def _as_batch(ship: Ship, coefficients) -> Coefficients:
 
 @dataclass(frozen=True)
 class Execution:
-    """Where the RK4 steps run; the trajectories do not depend on it (to rounding).
-
-    ``backend``: :mod:`mmg.backends` (``"auto"``, ``"numpy"``, ``"numba"``, ``"torch"``). ``threads``: the
-    batch is cut into that many shares of at least :data:`MIN_SHARE` samples, each integrated on its own
-    thread (default: for Numba :func:`mmg.backends.default_threads`, every core from the main thread and
-    one inside campaign workers; one for numpy and torch). ``device``: the torch backend's (default CUDA
-    when available, else CPU).
-    """
+    """Where the RK4 steps run (the trajectories do not depend on it, to rounding): ``backend`` of :mod:`mmg.backends`
+    (``"auto"``, ``"numpy"``, ``"numba"``, ``"torch"``); ``threads``: shares of at least :data:`MIN_SHARE` samples on
+    their own threads (default: Numba :func:`mmg.backends.default_threads`, one for numpy and torch); ``device``:
+    torch's (default CUDA when available, else CPU)."""
 
     backend: str = "auto"
     threads: int | None = None
     device: object = None
 
 
-@dataclass(frozen=True)
-class Problem:
-    """What a solver is given by :func:`simulate`: the checked inputs, in SI units."""
-
-    particulars: object
-    coefficients: Coefficients
-    manoeuvre: Manoeuvre  # as given; a solver runs its own ``prepared`` copies
-    n_P: np.ndarray  # [1/s] per sample (1.0 where ``no_point``)
-    no_point: np.ndarray  # samples without a self-propulsion point: flagged, never stepped
-    rudder_rate_deg_s: float
-    save_interval: float  # [s]
-    t_end: float  # [s]
-    force_model: object
-    u_floor: float  # [m/s]
-    r_limit: float  # [rad/s]
-    progress: object
-    execution: Execution
-    attrs: dict  # the trajectory's attributes that do not depend on the solver
-
-    @property
-    def unit_time(self) -> float:
-        return self.particulars.Lpp / self.particulars.U0
+# What simulate() gives a solver's ``solve``, checked, in SI units: the manoeuvre as given (a solver runs its own
+# ``prepared`` copies), n_P [1/s] per sample (NaN: no self-propulsion point, flagged and never stepped), the rudder
+# rate [deg/s], save interval and end [s], the divergence limits u_floor [m/s] and r_limit [rad/s], and the
+# trajectory's attributes that do not depend on the solver.
+Problem = namedtuple("Problem", "particulars coefficients manoeuvre n_P rudder_rate_deg_s save_interval t_end "
+                                "force_model u_floor r_limit progress execution attrs")
 
 
 @dataclass(frozen=True)
 class RK4:
-    """Classical fixed-step RK4, batched, with each event and rudder-ramp corner located inside its step.
-
-    ``step`` [s] defaults to the manoeuvre's ``default_step * Lpp / U0`` (tests/test_convergence.py).
-    """
+    """Classical fixed-step RK4, batched, each event and rudder-ramp corner located inside its step. ``step`` [s]
+    defaults to the manoeuvre's ``default_step * Lpp / U0`` (justified by tests/test_convergence.py)."""
 
     step: float | None = None
 
@@ -94,7 +73,8 @@ class RK4:
         return manoeuvre.default_step * unit_time if self.step is None else float(self.step)
 
     def solve(self, problem: Problem):
-        return _rk4(problem, self.seconds(problem.manoeuvre, problem.unit_time))
+        p = problem.particulars
+        return _rk4(problem, self.seconds(problem.manoeuvre, p.Lpp / p.U0))
 
 
 def simulate(
@@ -102,7 +82,7 @@ def simulate(
     coefficients: Coefficients | None = None,
     manoeuvre: Manoeuvre | None = None,
     *,
-    solver=None,
+    solver: RK4 = RK4(),
     save_interval: float | None = None,
     n_P: float | np.ndarray | None = None,
     rudder_rate_deg_s: float | None = None,
@@ -111,7 +91,7 @@ def simulate(
     yaw_rate_limit: float = 3.0,
     time_limit: float | None = None,
     progress=None,
-    execution: Execution | None = None,
+    execution: Execution = Execution(),
 ):
     """Simulate ``manoeuvre`` for every coefficient sample; returns an ``xarray.Dataset`` (sample, time).
 
@@ -128,12 +108,10 @@ def simulate(
     if manoeuvre is not None and not isinstance(manoeuvre, Manoeuvre):
         raise TypeError(f"manoeuvre must be an mmg.manoeuvres.Manoeuvre (Turning(35), ZigZag(20, 20), ...), "
                         f"got {manoeuvre!r}")
-    solver = RK4() if solver is None else solver
     if not callable(getattr(solver, "solve", None)):
         raise TypeError(f"solver must be mmg.RK4(step) or mmg.Adaptive(rtol, atol), got {solver!r}")
     p = ship.particulars
     coef = _as_batch(ship, coefficients)
-    n = coef.n_samples
     manoeuvre = Turning() if manoeuvre is None else manoeuvre
     m = manoeuvre.prepared(p.Lpp, p.U0)  # for its duration and attributes
     save_interval = DEFAULT_SAVE_INTERVAL * p.Lpp / p.U0 if save_interval is None else float(save_interval)
@@ -142,46 +120,38 @@ def simulate(
     if n_P is None:
         # a sample without a self-propulsion point (NaN R0, t_P >= 1, ...) is flagged, not fatal
         n_P = self_propulsion_rps(p, coef.columns())
-        no_point = ~np.isfinite(n_P) | (n_P <= 0)
-        n_P = np.where(no_point, 1.0, n_P)  # a placeholder: those samples are never stepped
+        n_P = np.where(np.isfinite(n_P) & (n_P > 0), n_P, np.nan)
     else:
-        n_P = np.broadcast_to(np.asarray(n_P, dtype=float), (n,)).copy()
+        n_P = np.broadcast_to(np.asarray(n_P, dtype=float), (coef.n_samples,)).copy()
         bad = ~(np.isfinite(n_P) & (n_P > 0))
         if bad.any():
             raise ValueError(f"n_P (propeller revolutions) must be a positive number of 1/s, got {n_P[bad][0]!r}")
-        no_point = np.zeros(n, dtype=bool)
     rate = p.rudder_rate_deg_s if rudder_rate_deg_s is None else float(rudder_rate_deg_s)
     if not (rate > 0 and math.isfinite(rate)):
         raise ValueError(f"rudder rate must be a positive number of deg/s, got {rate}")
-    attrs = {
-        "ship": ship.name,
-        "coefficient_set": ship.coefficient_set if coefficients is None else "batch",
-        "Lpp": p.Lpp,
-        "U0": p.U0,
-        "execute_time": 0.0,
-        "scale": 1.0 / p.scale,  # full-scale length / this ship's (IMO limits use full-scale L/V)
-        "rudder_rate_deg_s": rate,
-        **m.attrs(),
-    }
-    return solver.solve(Problem(p, coef, manoeuvre, n_P, no_point, rate, save_interval, t_end, force_model,
+    # scale: full-scale length / this ship's (IMO limits use full-scale L/V)
+    attrs = {"ship": ship.name, "coefficient_set": ship.coefficient_set if coefficients is None else "batch",
+             "Lpp": p.Lpp, "U0": p.U0, "execute_time": 0.0, "scale": 1.0 / p.scale, "rudder_rate_deg_s": rate,
+             **m.attrs()}
+    return solver.solve(Problem(p, coef, manoeuvre, n_P, rate, save_interval, t_end, force_model,
                                 speed_floor * p.U0, yaw_rate_limit * p.U0 / p.Lpp, progress,
-                                Execution() if execution is None else execution, attrs))
+                                execution, attrs))
 
 
 def _rk4(pb: Problem, dt: float):
     """:class:`RK4`'s run of ``pb`` at the step ``dt`` [s]: the batch's shares on threads, then the Dataset."""
-    p, coef, manoeuvre, n_P, no_point = pb.particulars, pb.coefficients, pb.manoeuvre, pb.n_P, pb.no_point
+    p, coef, manoeuvre, no_point = pb.particulars, pb.coefficients, pb.manoeuvre, np.isnan(pb.n_P)
+    n_P = np.where(no_point, 1.0, pb.n_P)  # a placeholder: those samples are never stepped
     n, progress, ex = coef.n_samples, pb.progress, pb.execution
     save_every = max(1, int(round(pb.save_interval / dt)))
     n_steps = int(math.ceil(pb.t_end / dt - 1e-9))
     command = math.radians(manoeuvre.prepared(p.Lpp, p.U0).initial_command_deg())
-    rate_rad_s = math.radians(pb.rudder_rate_deg_s)
 
     def share(rows: slice) -> _Run:
         # each share has its own manoeuvre copy, rudder state and backend step
         part = coef.select(rows)
         rk4 = stepper(ex.backend, p, part, n_P[rows], pb.force_model, device=ex.device)
-        rudder = RudderState.at_rest(part.n_samples, command, rate_rad_s)
+        rudder = RudderState.at_rest(part.n_samples, command, math.radians(pb.rudder_rate_deg_s))
         return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, pb.u_floor,
                     pb.r_limit, no_point[rows])
 
@@ -226,7 +196,7 @@ def _rk4(pb: Problem, dt: float):
     end_time = np.concatenate([r.end_time for r in runs])
     names = ("u", "v", "r", "x", "y", "psi", "delta")
     arrays = {name: data[i] for i, name in enumerate(names)}
-    arrays["n_P"] = np.repeat(np.where(no_point, np.nan, n_P)[:, None], data.shape[-1], axis=1)
+    arrays["n_P"] = np.repeat(pb.n_P[:, None], data.shape[-1], axis=1)
     attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
     ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
     ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})

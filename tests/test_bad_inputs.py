@@ -29,7 +29,7 @@ from mmg.ship import Particulars
 from mmg.simulate import RK4, simulate
 from mmg.virtual_tank import MeasurementModel, virtual_captive_test
 from reports.cli import main
-from uq.campaign import Campaign
+from uq.campaign import Campaign, CampaignOptions
 
 YY = Path(__file__).resolve().parents[1] / "datasets" / "kvlcc2" / "coefficients" / "yasukawa2015.toml"
 L7 = Path(__file__).resolve().parents[1] / "datasets" / "kvlcc2" / "ships" / "kvlcc2-l7.toml"
@@ -367,7 +367,7 @@ API_CASES = [
     (lambda f: indices(_traj().assign_attrs(manoeuvre="circle")), ValueError, "circle"),
     (lambda f: check_writable(f["dir"]), ValueError, "is a folder"),
     (lambda f: check_writable(f["file"] / "x.nc"), ValueError, "is not a folder"),
-    (lambda f: Campaign(lambda c: c, _ship().coefficients, chunk_size=0), ValueError, "chunk size"),
+    (lambda f: Campaign(lambda c: c, _ship().coefficients, CampaignOptions(chunk_size=0)), ValueError, "chunk size"),
 ]
 
 

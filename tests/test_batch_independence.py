@@ -15,7 +15,7 @@ import mmg
 from mmg.indices import indices
 from mmg.manoeuvres import Turning, ZigZag
 from mmg.simulate import RK4, simulate
-from uq.campaign import Campaign
+from uq.campaign import Campaign, CampaignOptions
 from uq.outputs import ManoeuvreModel
 
 SHIP = mmg.load_ship("kvlcc2-l7")
@@ -105,9 +105,9 @@ def test_campaign_outputs_do_not_depend_on_the_chunking(kind):
                            solver=RK4(step * UNIT), save_interval=save * UNIT)
     rng = np.random.default_rng(7)
     inputs = POOL.select(rng.integers(0, POOL.n_samples, size=13))
-    whole = Campaign(model, inputs, chunk_size=13).run("serial")
+    whole = Campaign(model, inputs, CampaignOptions(13, progress=None)).run("serial")
     for chunk_size in rng.integers(1, 13, size=5):
-        chunked = Campaign(model, inputs, chunk_size=int(chunk_size)).run("serial")
+        chunked = Campaign(model, inputs, CampaignOptions(int(chunk_size), progress=None)).run("serial")
         for name in whole.data_vars:
             assert np.array_equal(whole[name].values, chunked[name].values,
                                   equal_nan=whole[name].dtype.kind == "f"), (name, chunk_size)

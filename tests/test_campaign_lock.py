@@ -17,7 +17,7 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.fileio import temporary_path
 from uq.analytic import Linear
-from uq.campaign import Campaign, CampaignError, folder_lock, remove_dead_temporaries
+from uq.campaign import Campaign, CampaignError, CampaignOptions, folder_lock, remove_dead_temporaries
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -28,7 +28,7 @@ _SCRIPT = textwrap.dedent("""
     from mmg.coefficients import Coefficients
     from mmg.trajectory import save_netcdf
     from uq.analytic import Linear, Slowed
-    from uq.campaign import Campaign
+    from uq.campaign import Campaign, CampaignOptions
 
     @dataclass(frozen=True)
     class Logged:
@@ -48,7 +48,7 @@ _SCRIPT = textwrap.dedent("""
             time.sleep(0.005)
         rows = np.random.default_rng(3).normal(size=(60, 2))
         model = Logged(Slowed(Linear(("p", "q"), (2.0, -1.0), intercept=0.5), delay_s=0.3), log)
-        campaign = Campaign(model, Coefficients(("p", "q"), rows), chunk_size=10, workdir=work, name="shared")
+        campaign = Campaign(model, Coefficients(("p", "q"), rows), CampaignOptions(10, workdir=work, progress=None), name="shared")
         # the log path is a model field, so it is in the key: give the key by hand to share the folder
         campaign.key = "shared-test"
         save_netcdf(campaign.run("serial"), out)
@@ -89,7 +89,7 @@ def _rows():
 
 def test_a_held_folder_is_refused_after_the_timeout_naming_the_folder_and_the_holder(tmp_path):
     inputs = Coefficients(("p", "q"), _rows())
-    campaign = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, chunk_size=20, workdir=tmp_path, lock_timeout=0.3)
+    campaign = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, CampaignOptions(20, workdir=tmp_path, progress=None, lock_timeout=0.3))
     campaign.folder.mkdir(parents=True)
     holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
         import sys, time
@@ -129,9 +129,9 @@ def test_only_a_dead_writers_temporary_files_are_removed(tmp_path):
 def test_the_lock_is_reentrant_across_campaigns_in_sequence(tmp_path):
     """The lock is released on leaving: one process can run a folder's campaign twice (the second reuses)."""
     inputs = Coefficients(("p", "q"), _rows())
-    first = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, chunk_size=25, workdir=tmp_path)
+    first = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, CampaignOptions(25, workdir=tmp_path, progress=None))
     a = first.run("serial")
-    second = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, chunk_size=25, workdir=tmp_path)
+    second = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, CampaignOptions(25, workdir=tmp_path, progress=None))
     b = second.run("serial")
     assert first.evaluated == [0, 1, 2] and second.evaluated == []
     xr.testing.assert_identical(a, b)

@@ -58,9 +58,10 @@ def test_resume_after_a_failure_skips_finished_chunks_and_gives_the_same_numbers
     log, armed = tmp_path / "calls.log", tmp_path / "armed"
     armed.touch()
     model = Flaky(LINEAR, str(log), str(armed), fail_after=3)
-    campaign = Campaign(model, inputs, chunk_size=10, workdir=tmp_path / "work", name="resume")
+    options = CampaignOptions(10, executor, workers=2, workdir=tmp_path / "work", progress=None)
+    campaign = Campaign(model, inputs, options, name="resume")
     with pytest.raises(CampaignError, match="rerun to resume"):
-        campaign.run(executor, workers=2)
+        campaign.run()
     finished = campaign.finished_chunks()
     assert 1 <= len(finished) < campaign.n_chunks
     if executor == "serial":
@@ -68,16 +69,16 @@ def test_resume_after_a_failure_skips_finished_chunks_and_gives_the_same_numbers
 
     armed.unlink()
     log.unlink()
-    again = Campaign(model, inputs, chunk_size=10, workdir=tmp_path / "work", name="resume")
+    again = Campaign(model, inputs, options, name="resume")
     assert again.key == campaign.key
-    resumed = again.run(executor, workers=2)
+    resumed = again.run()
     assert sorted(again.evaluated) == [i for i in range(again.n_chunks) if i not in finished]
     assert len(log.read_text().split()) == again.n_chunks - len(finished)
 
-    uninterrupted = Campaign(LINEAR, inputs, chunk_size=10).run("serial")
+    uninterrupted = Campaign(LINEAR, inputs, CampaignOptions(10, progress=None)).run("serial")
     xr.testing.assert_identical(resumed, uninterrupted)
     # a third run evaluates nothing
-    third = Campaign(model, inputs, chunk_size=10, workdir=tmp_path / "work", name="resume")
+    third = Campaign(model, inputs, CampaignOptions(10, workdir=tmp_path / "work", progress=None), name="resume")
     xr.testing.assert_identical(third.run(executor), uninterrupted)
     assert third.evaluated == []
 
@@ -128,10 +129,10 @@ def test_a_campaign_killed_midway_resumes_to_the_uninterrupted_numbers(tmp_path)
 
 def test_campaign_key_follows_the_arguments():
     space = _linear_space()
-    a = Campaign(LINEAR, space.sample(20, seed=1), chunk_size=5, workdir="w")
-    b = Campaign(LINEAR, space.sample(20, seed=1), chunk_size=5, workdir="w")
-    c = Campaign(LINEAR, space.sample(20, seed=2), chunk_size=5, workdir="w")
-    d = Campaign(LINEAR, space.sample(20, seed=1), chunk_size=4, workdir="w")
+    a = Campaign(LINEAR, space.sample(20, seed=1), CampaignOptions(5, workdir="w"))
+    b = Campaign(LINEAR, space.sample(20, seed=1), CampaignOptions(5, workdir="w"))
+    c = Campaign(LINEAR, space.sample(20, seed=2), CampaignOptions(5, workdir="w"))
+    d = Campaign(LINEAR, space.sample(20, seed=1), CampaignOptions(4, workdir="w"))
     assert a.key == b.key and len({a.key, c.key, d.key}) == 3
     ship = mmg.load_ship("kvlcc2-l7")
     assert fingerprint(ship, ZigZag(20, 20)) == fingerprint(mmg.load_ship("kvlcc2-l7"), ZigZag(20, 20))

@@ -388,29 +388,44 @@ def folder_lock(folder: Path, label: str = "campaign", timeout: float | None = N
 # --- the campaign ----------------------------------------------------------------------------
 
 
+@dataclasses.dataclass(frozen=True)
+class CampaignOptions:
+    """How a campaign runs (its numbers do not depend on it): ``chunk_size``, ``executor``, ``scheduler``,
+    ``workers``, ``workdir``, ``lock_timeout`` as in the module docstring (``executor`` may be an open
+    :class:`Executor`); ``progress``: :func:`resolve_progress`. Sobol and Monte Carlo take it as ``options``."""
+
+    chunk_size: int = DEFAULT_CHUNK_SIZE
+    executor: str | Executor = "local"
+    scheduler: object = None
+    workers: int | None = None
+    workdir: str | Path | None = None
+    progress: object = "auto"
+    lock_timeout: float | None = None
+
+    def __post_init__(self):
+        object.__setattr__(self, "chunk_size", int(self.chunk_size))
+        if self.chunk_size < 1:
+            raise ValueError(f"chunk size must be a positive number of samples, got {self.chunk_size}")
+
+
 @dataclasses.dataclass
 class Campaign:
-    """Evaluate ``model`` over ``inputs`` in chunks; see the module docstring.
+    """Evaluate ``model`` over ``inputs`` in chunks, as ``options`` say; see the module docstring.
 
     ``inputs`` is a :class:`Coefficients` batch, or a function ``inputs(start, stop)`` giving rows
     ``start:stop`` (with ``n_samples`` and ``key`` then required: the function must be
-    deterministic and ``key`` must identify it). ``workdir`` (optional) keeps finished chunks.
+    deterministic and ``key`` must identify it).
     """
 
     model: Callable
     inputs: Coefficients | Callable[[int, int], Coefficients]
-    chunk_size: int = DEFAULT_CHUNK_SIZE
-    workdir: str | Path | None = None
+    options: CampaignOptions = CampaignOptions()
     name: str = "campaign"
     n_samples: int | None = None
     key: str | None = None
-    lock_timeout: float | None = None
     evaluated: list = dataclasses.field(default_factory=list, init=False, repr=False)
 
     def __post_init__(self):
-        self.chunk_size = int(self.chunk_size)
-        if self.chunk_size < 1:
-            raise ValueError(f"chunk size must be a positive number of samples, got {self.chunk_size}")
         if isinstance(self.inputs, Coefficients):
             self.n_samples = self.inputs.n_samples
         elif callable(self.inputs):
@@ -419,17 +434,17 @@ class Campaign:
         else:
             raise TypeError(f"inputs must be Coefficients or a function (start, stop) -> Coefficients, got {type(self.inputs).__name__}")
         if self.key is not None:
-            self.key = fingerprint(FORMAT_VERSION, self.name, self.key, self.chunk_size)
-        elif self.workdir is not None:
-            self.key = fingerprint(FORMAT_VERSION, self.name, self.model, self.inputs, self.chunk_size)
+            self.key = fingerprint(FORMAT_VERSION, self.name, self.key, self.options.chunk_size)
+        elif self.options.workdir is not None:
+            self.key = fingerprint(FORMAT_VERSION, self.name, self.model, self.inputs, self.options.chunk_size)
 
     @property
     def n_chunks(self) -> int:
-        return max(1, math.ceil(self.n_samples / self.chunk_size))
+        return max(1, math.ceil(self.n_samples / self.options.chunk_size))
 
     def chunk_rows(self, index: int) -> tuple[int, int]:
-        start = index * self.chunk_size
-        return start, min(start + self.chunk_size, self.n_samples)
+        start = index * self.options.chunk_size
+        return start, min(start + self.options.chunk_size, self.n_samples)
 
     def chunk_inputs(self, index: int) -> Coefficients:
         start, stop = self.chunk_rows(index)
@@ -442,9 +457,9 @@ class Campaign:
 
     @property
     def folder(self) -> Path | None:
-        if self.workdir is None:
+        if self.options.workdir is None:
             return None
-        return Path(self.workdir) / f"{self.name}-{self.key[:16]}"
+        return Path(self.options.workdir) / f"{self.name}-{self.key[:16]}"
 
     def chunk_path(self, index: int) -> Path:
         return self.folder / f"chunk-{index:06d}-of-{self.n_chunks:06d}.nc"
@@ -477,28 +492,29 @@ class Campaign:
         manifest = self.folder / "campaign.json"
         if manifest.exists():
             return
-        info = {"name": self.name, "key": self.key, "n_samples": self.n_samples, "chunk_size": self.chunk_size,
-                "n_chunks": self.n_chunks, "format": FORMAT_VERSION, **(extra or {})}
+        info = {"name": self.name, "key": self.key, "n_samples": self.n_samples,
+                "chunk_size": self.options.chunk_size, "n_chunks": self.n_chunks, "format": FORMAT_VERSION, **(extra or {})}
         write_text_atomic(manifest, json.dumps(info, indent=1, default=str))
 
-    def run(self, executor="local", scheduler=None, workers: int | None = None, progress=None,
-            manifest: dict | None = None) -> xr.Dataset:
+    def run(self, executor=None, manifest: dict | None = None) -> xr.Dataset:
         """Evaluate the pending chunks and return all outputs concatenated over ``sample`` (0..n-1).
 
-        ``progress(done, total)`` is called in samples. ``self.evaluated`` lists the chunks this
-        call evaluated (the others came from the workdir).
+        ``executor`` (a kind or an open :class:`Executor`) replaces the options' executor, scheduler and
+        workers. ``self.evaluated`` lists the chunks this call evaluated (the others came from the workdir).
         """
         if self.folder is None:
-            return self._run(executor, scheduler, workers, progress, manifest)
+            return self._run(executor, manifest)
         try:
             self.folder.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise CampaignError(f"{self.name}: cannot create the campaign folder {self.folder} "
                                 f"({exc.strerror})") from None
-        with folder_lock(self.folder, self.name, self.lock_timeout):
-            return self._run(executor, scheduler, workers, progress, manifest)
+        with folder_lock(self.folder, self.name, self.options.lock_timeout):
+            return self._run(executor, manifest)
 
-    def _run(self, executor, scheduler, workers, progress, manifest) -> xr.Dataset:
+    def _run(self, executor, manifest) -> xr.Dataset:
+        o = self.options
+        progress, where = resolve_progress(o.progress, self.name), (o.executor, o.scheduler, o.workers)
         results: dict[int, xr.Dataset] = {}
         if self.folder is not None:
             remove_dead_temporaries(self.folder)
@@ -525,7 +541,7 @@ class Campaign:
 
         if pending:
             try:
-                with executor_for(executor, scheduler, workers) as ex:
+                with executor_for(*(where if executor is None else (executor,))) as ex:
                     ex.run(self.model, ((i, self.chunk_inputs(i)) for i in pending), on_result)
             except Exception as exc:
                 kept = f"; {len(results)} of {self.n_chunks} chunks are saved in {self.folder}, rerun to resume" if self.folder else ""
@@ -533,40 +549,6 @@ class Campaign:
         out = xr.concat([results[i] for i in range(self.n_chunks)], dim="sample", data_vars="all",
                         coords="minimal", compat="override", join="exact", combine_attrs="override")
         return out.assign_coords(sample=np.arange(self.n_samples))
-
-
-@dataclasses.dataclass(frozen=True)
-class CampaignOptions:
-    """How a Sobol or Monte Carlo campaign runs; its numbers do not depend on any of these.
-
-    ``chunk_size``: samples per task. ``executor``: ``"serial"``, ``"local"`` (a pool of ``workers``
-    processes, default every core) or an open :class:`Executor`; ``scheduler``: a Dask address or
-    ``distributed.Client`` (then the cluster runs it). ``workdir``: keeps the finished chunks for a
-    resume; ``lock_timeout`` [s]: how long to wait for another campaign on the same folder (default:
-    as long as it takes). ``progress``: see :func:`resolve_progress`.
-    """
-
-    chunk_size: int = DEFAULT_CHUNK_SIZE
-    executor: str | Executor = "local"
-    scheduler: object = None
-    workers: int | None = None
-    workdir: str | Path | None = None
-    progress: object = "auto"
-    lock_timeout: float | None = None
-
-    def campaign(self, model: Callable, inputs, name: str, **keys) -> Campaign:
-        """A :class:`Campaign` of ``model`` over ``inputs`` with these chunks, folder and lock."""
-        return Campaign(model, inputs, chunk_size=self.chunk_size, workdir=self.workdir, name=name,
-                        lock_timeout=self.lock_timeout, **keys)
-
-    def open(self):
-        """The open :class:`Executor` (context manager)."""
-        return executor_for(self.executor, self.scheduler, self.workers)
-
-    def run(self, campaign: Campaign, manifest: dict, executor=None) -> xr.Dataset:
-        """``campaign`` run on ``executor`` (default: this one, opened only if a chunk is pending)."""
-        ex = (self.executor, self.scheduler, self.workers) if executor is None else (executor, None, None)
-        return campaign.run(*ex, progress=resolve_progress(self.progress, campaign.name), manifest=manifest)
 
 
 # --- results -----------------------------------------------------------------------------

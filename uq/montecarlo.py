@@ -24,7 +24,7 @@ import xarray as xr
 from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
-from uq.campaign import BOOKKEEPING, CampaignOptions, failed_samples, fingerprint, netcdf_attrs
+from uq.campaign import BOOKKEEPING, Campaign, CampaignOptions, failed_samples, fingerprint, netcdf_attrs
 from uq.outputs import MONTECARLO_SERIES, manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
@@ -163,7 +163,7 @@ def montecarlo_campaign(
     percentiles=PERCENTILES,
     keep_samples: bool = True,
     convergence: bool = True,
-    options: CampaignOptions | None = None,
+    options: CampaignOptions = CampaignOptions(),
     name: str = "montecarlo",
     attrs: dict | None = None,
 ) -> xr.Dataset:
@@ -173,13 +173,12 @@ def montecarlo_campaign(
     varied coefficients (``coefficients`` over ``sample, parameter``). ``options``: how the campaign
     runs (:class:`uq.campaign.CampaignOptions`).
     """
-    options = CampaignOptions() if options is None else options
     n, seed = int(n), check_seed(seed)
     if n < 2:
         raise ValueError(f"a Monte Carlo needs at least 2 samples, got {n}")
     inputs = lambda start, stop: space.sample_rows(start, stop, seed)  # noqa: E731 (runs in this process only)
-    campaign = options.campaign(model, inputs, name, n_samples=n, key=fingerprint(model, space.describe(), seed, n))
-    samples = options.run(campaign, {"space": space.describe(), "n": n, "seed": seed})
+    campaign = Campaign(model, inputs, options, name, n_samples=n, key=fingerprint(model, space.describe(), seed, n))
+    samples = campaign.run(manifest={"space": space.describe(), "n": n, "seed": seed})
     failed = failed_samples(samples)
     diverged = int(samples["diverged"].values.sum()) if "diverged" in samples else 0
     ds = summarize(samples, percentiles, convergence)
@@ -226,7 +225,7 @@ def run_montecarlo(
     n_times: int = 200,
     percentiles=PERCENTILES,
     keep_samples: bool = True,
-    options: CampaignOptions | None = None,
+    options: CampaignOptions = CampaignOptions(),
 ) -> xr.Dataset:
     """Monte Carlo of a manoeuvre's outputs (:mod:`uq.outputs`) over ``space``, for ``ship``: index
     distributions, trajectory bands of x, y, psi, r on ``n_times`` points, their convergence with N,

@@ -42,7 +42,7 @@ from SALib.sample import sobol as sobol_sample
 from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
-from uq.campaign import BOOKKEEPING, CampaignOptions, failed_samples, netcdf_attrs
+from uq.campaign import BOOKKEEPING, Campaign, CampaignOptions, executor_for, failed_samples, netcdf_attrs
 from uq.outputs import SOBOL_SERIES, manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
@@ -292,7 +292,7 @@ def sobol_campaign(
     max_failed: float = DEFAULT_MAX_FAILED,
     num_resamples: int = DEFAULT_RESAMPLES,
     conf_level: float = 0.95,
-    options: CampaignOptions | None = None,
+    options: CampaignOptions = CampaignOptions(),
     name: str = "sobol",
     attrs: dict | None = None,
 ) -> xr.Dataset:
@@ -302,7 +302,6 @@ def sobol_campaign(
     ``{group: coefficient names}``; group indices come as ``S1_group`` ... over ``(output, group)``.
     ``options``: how the campaign runs (:class:`uq.campaign.CampaignOptions`).
     """
-    options = CampaignOptions() if options is None else options
     n, seed = _check_n(n), check_seed(seed)
     if not 0 <= max_failed < 1:
         raise ValueError(f"max_failed is a share of runs in [0, 1), got {max_failed}")
@@ -311,13 +310,13 @@ def sobol_campaign(
     designs = [("parameter", None)] + ([("group", labels)] if labels else [])
     results = []
     counts = {}
-    with options.open() as ex:
+    with executor_for(options.executor, options.scheduler, options.workers) as ex:
         for factor, group_labels in designs:
             u, inputs = sobol_design(space, n, seed, second_order, group_labels)
             label = f"{name}-{factor}s" if labels else name
-            campaign = options.campaign(model, inputs, label)
-            outputs = options.run(campaign, {"space": space.describe(), "n": n, "seed": seed,
-                                             "second_order": second_order, "groups": group_labels}, ex)
+            campaign = Campaign(model, inputs, options, label)
+            outputs = campaign.run(ex, {"space": space.describe(), "n": n, "seed": seed, "second_order": second_order,
+                                        "groups": group_labels})
             counts[factor] = check_failures(outputs, u, list(space.names), max_failed, campaign.folder)
             problem = space.unit_problem(group_labels)
             ds = analyze(outputs, problem, second_order, num_resamples, conf_level, seed, factor, executor=ex)
@@ -390,7 +389,7 @@ def run_sobol(
     max_failed: float = DEFAULT_MAX_FAILED,
     num_resamples: int = DEFAULT_RESAMPLES,
     conf_level: float = 0.95,
-    options: CampaignOptions | None = None,
+    options: CampaignOptions = CampaignOptions(),
 ) -> xr.Dataset:
     """Sobol indices of a manoeuvre's outputs (:mod:`uq.outputs`) over ``space``, for ``ship``.
 
