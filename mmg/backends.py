@@ -85,7 +85,7 @@ def compiles(force_model) -> bool:
 
 
 def resolve_backend(backend: str, force_model=forces.mmg_forces) -> str:
-    """The backend ``simulate(..., backend=backend)`` runs; errors say what to install or change."""
+    """The backend ``simulate(..., execution=Execution(backend))`` runs; errors say what to install or change."""
     if backend == "auto":
         return "numba" if compiles(force_model) and numba_available() else "numpy"
     if backend not in BACKENDS:

@@ -406,6 +406,8 @@ class CampaignOptions:
         object.__setattr__(self, "chunk_size", int(self.chunk_size))
         if self.chunk_size < 1:
             raise ValueError(f"chunk size must be a positive number of samples, got {self.chunk_size}")
+        if not isinstance(self.executor, Executor) and self.executor not in ("serial", "local"):
+            raise ValueError(f"executor must be 'serial', 'local' or an open uq.campaign.Executor, got {self.executor!r}")
 
 
 @dataclasses.dataclass
