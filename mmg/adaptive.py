@@ -37,12 +37,10 @@ class Adaptive:
             raise ValueError("the adaptive solver's sample has no self-propulsion point: pass n_P")
         m = pb.manoeuvre.prepared(p.Lpp, p.U0)
         field = VectorField(p, coef, pb.force_model)
-        n_P_arr = pb.n_P[:1]
         rudder = RudderState.at_rest(1, math.radians(m.initial_command_deg()), math.radians(pb.rudder_rate_deg_s))
-        t_end, save_interval = pb.t_end, pb.save_interval
 
         def rhs(t, y):
-            return field(y.reshape(6, 1), rudder.angle(t), n_P_arr).ravel()
+            return field(y.reshape(6, 1), rudder.angle(t), pb.n_P).ravel()
 
         def event_fn(t, y):
             g = m.event(t, y.reshape(6, 1), rudder)
@@ -57,6 +55,7 @@ class Adaptive:
         finished_fn.terminal = True
         finished_fn.direction = 1.0
 
+        t_end, save_interval = pb.t_end, pb.save_interval
         y = np.array([p.U0, 0.0, 0.0, 0.0, 0.0, 0.0])
         t = 0.0
         ts, ys = [np.array([t])], [y[:, None]]
@@ -94,5 +93,5 @@ class Adaptive:
         # the rudder law only knows its present segment; rebuild the rudder angle from the states
         arrays = {name: data[i] for i, name in enumerate(("u", "v", "r", "x", "y", "psi"))}
         arrays["delta"] = np.full(time.size, np.nan)
-        arrays["n_P"] = np.full(time.size, n_P_arr[0])
+        arrays["n_P"] = np.full(time.size, pb.n_P[0])
         return make_trajectory(time, arrays, {**pb.attrs, "source": f"solve_ivp {method} rtol={rtol:g}"})

@@ -1,9 +1,10 @@
-"""The batched simulator: ``simulate(ship, coefficients, manoeuvre)`` -> trajectory Dataset.
+"""The batched simulator: ``simulate(ship, coefficients, manoeuvre, solver=RK4(), execution=Execution())``.
 
-One call runs one coefficient sample or a hundred thousand: the state is a ``(6, sample)``
-array and every force function works on the whole batch; the only Python loop is over time
-steps. Each RK4 step runs on a backend (:mod:`mmg.backends`): numpy (the reference), Numba on
-all cores (the default when Numba is installed) or torch (CPU or CUDA). A sample that diverges
+The solver is an argument: :class:`RK4` here, or the adaptive reference :class:`mmg.adaptive.Adaptive`; each
+gets a :data:`Problem` and returns the trajectory Dataset. One RK4 call runs one coefficient sample or a hundred
+thousand: the state is a ``(6, sample)`` array and every force function works on the whole batch; the only
+Python loop is over time steps. Each step runs where :class:`Execution` says (:mod:`mmg.backends`): numpy (the
+reference), Numba on all cores (the default when Numba is installed) or torch (CPU or CUDA). A sample that diverges
 (non-finite state, speed collapse, yaw runaway) is flagged, frozen and its later trajectory set
 to NaN; it never disturbs the others.
 """
@@ -49,10 +50,8 @@ class Execution:
     device: object = None
 
 
-# What simulate() gives a solver's ``solve``, checked, in SI units: the manoeuvre as given (a solver runs its own
-# ``prepared`` copies), n_P [1/s] per sample (NaN: no self-propulsion point, flagged and never stepped), the rudder
-# rate [deg/s], save interval and end [s], the divergence limits u_floor [m/s] and r_limit [rad/s], and the
-# trajectory's attributes that do not depend on the solver.
+# What simulate() gives a solver's ``solve``, checked, in SI units (n_P NaN: no self-propulsion point, flagged and
+# never stepped; a solver runs its own ``prepared`` copies of the manoeuvre; attrs: the trajectory's, solver aside).
 Problem = namedtuple("Problem", "particulars coefficients manoeuvre n_P rudder_rate_deg_s save_interval t_end "
                                 "force_model u_floor r_limit progress execution attrs")
 
@@ -72,9 +71,73 @@ class RK4:
         """The step [s] for ``manoeuvre`` on a ship of time unit Lpp/U0 = ``unit_time`` [s]."""
         return manoeuvre.default_step * unit_time if self.step is None else float(self.step)
 
-    def solve(self, problem: Problem):
-        p = problem.particulars
-        return _rk4(problem, self.seconds(problem.manoeuvre, p.Lpp / p.U0))
+    def solve(self, pb: Problem):
+        """The batch's shares on threads, each stepped at ``dt`` [s], then the trajectory Dataset."""
+        dt = self.seconds(pb.manoeuvre, pb.particulars.Lpp / pb.particulars.U0)
+        p, coef, manoeuvre, no_point = pb.particulars, pb.coefficients, pb.manoeuvre, np.isnan(pb.n_P)
+        n_P = np.where(no_point, 1.0, pb.n_P)  # a placeholder: those samples are never stepped
+        n, progress, ex = coef.n_samples, pb.progress, pb.execution
+        save_every = max(1, int(round(pb.save_interval / dt)))
+        n_steps = int(math.ceil(pb.t_end / dt - 1e-9))
+        command = math.radians(manoeuvre.prepared(p.Lpp, p.U0).initial_command_deg())
+
+        def share(rows: slice) -> _Run:
+            # each share has its own manoeuvre copy, rudder state and backend step
+            part = coef.select(rows)
+            rk4 = stepper(ex.backend, p, part, n_P[rows], pb.force_model, device=ex.device)
+            rudder = RudderState.at_rest(part.n_samples, command, math.radians(pb.rudder_rate_deg_s))
+            return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, pb.u_floor,
+                        pb.r_limit, no_point[rows])
+
+        threads = ex.threads
+        if threads is None:
+            # numpy's many short loops per step contend for the GIL; the compiled step runs without it
+            threads = default_threads() if resolve_backend(ex.backend, pb.force_model) == "numba" else 1
+        runs = [share(rows) for rows in _shares(n, int(threads))]
+        if len(runs) == 1:
+            runs[0].run(progress=progress)
+        else:
+            # each share runs on its own thread, unsynchronised, until its samples are done; the
+            # batch ends where its last share does, so the others then go on to that step: what one
+            # lock-step batch computes, since no sample depends on another
+            with ThreadPoolExecutor(len(runs) - 1) as pool:
+                others = [pool.submit(r.run) for r in runs[1:]]
+                runs[0].run(progress=progress)
+                for f in others:
+                    f.result()
+                end = max(r.k for r in runs)
+                others = [pool.submit(r.run, until=end) for r in runs[1:] if r.k < end]
+                if runs[0].k < end:
+                    runs[0].run(until=end)
+                for f in others:
+                    f.result()
+        if progress is not None:
+            progress(1.0)
+
+        saved_t = runs[0].saved_t
+        data = np.empty((7, n, len(saved_t)))  # (variable, sample, time)
+        starts = np.cumsum([0] + [r.n for r in runs])
+        if len(runs) == 1:
+            runs[0].collect(data)
+        else:
+            with ThreadPoolExecutor(len(runs)) as pool:
+                for f in [pool.submit(r.collect, data[:, a:b]) for r, a, b in zip(runs, starts[:-1], starts[1:])]:
+                    f.result()
+        alive = np.concatenate([r.alive for r in runs])
+        done = np.concatenate([r.done for r in runs])
+        diverged_time = np.concatenate([r.diverged_time for r in runs])
+        reason = np.concatenate([r.reason for r in runs])
+        end_time = np.concatenate([r.end_time for r in runs])
+        names = ("u", "v", "r", "x", "y", "psi", "delta")
+        arrays = {name: data[i] for i, name in enumerate(names)}
+        arrays["n_P"] = np.repeat(pb.n_P[:, None], data.shape[-1], axis=1)
+        attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
+        ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
+        ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
+        ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at "
+                                               "which its stopping rule was met (NaN: it ran to the end); later points "
+                                               "are there only because other samples of the batch ran on"})
+        return ds
 
 
 def simulate(
@@ -82,7 +145,7 @@ def simulate(
     coefficients: Coefficients | None = None,
     manoeuvre: Manoeuvre | None = None,
     *,
-    solver: RK4 = RK4(),
+    solver=RK4(),
     save_interval: float | None = None,
     n_P: float | np.ndarray | None = None,
     rudder_rate_deg_s: float | None = None,
@@ -110,6 +173,8 @@ def simulate(
                         f"got {manoeuvre!r}")
     if not callable(getattr(solver, "solve", None)):
         raise TypeError(f"solver must be mmg.RK4(step) or mmg.Adaptive(rtol, atol), got {solver!r}")
+    if not isinstance(execution, Execution):
+        raise TypeError(f"execution must be an mmg.Execution(backend, threads, device), got {execution!r}")
     p = ship.particulars
     coef = _as_batch(ship, coefficients)
     manoeuvre = Turning() if manoeuvre is None else manoeuvre
@@ -136,74 +201,6 @@ def simulate(
     return solver.solve(Problem(p, coef, manoeuvre, n_P, rate, save_interval, t_end, force_model,
                                 speed_floor * p.U0, yaw_rate_limit * p.U0 / p.Lpp, progress,
                                 execution, attrs))
-
-
-def _rk4(pb: Problem, dt: float):
-    """:class:`RK4`'s run of ``pb`` at the step ``dt`` [s]: the batch's shares on threads, then the Dataset."""
-    p, coef, manoeuvre, no_point = pb.particulars, pb.coefficients, pb.manoeuvre, np.isnan(pb.n_P)
-    n_P = np.where(no_point, 1.0, pb.n_P)  # a placeholder: those samples are never stepped
-    n, progress, ex = coef.n_samples, pb.progress, pb.execution
-    save_every = max(1, int(round(pb.save_interval / dt)))
-    n_steps = int(math.ceil(pb.t_end / dt - 1e-9))
-    command = math.radians(manoeuvre.prepared(p.Lpp, p.U0).initial_command_deg())
-
-    def share(rows: slice) -> _Run:
-        # each share has its own manoeuvre copy, rudder state and backend step
-        part = coef.select(rows)
-        rk4 = stepper(ex.backend, p, part, n_P[rows], pb.force_model, device=ex.device)
-        rudder = RudderState.at_rest(part.n_samples, command, math.radians(pb.rudder_rate_deg_s))
-        return _Run(manoeuvre.prepared(p.Lpp, p.U0), rk4, rudder, p.U0, dt, save_every, n_steps, pb.u_floor,
-                    pb.r_limit, no_point[rows])
-
-    threads = ex.threads
-    if threads is None:
-        # numpy's many short loops per step contend for the GIL; the compiled step runs without it
-        threads = default_threads() if resolve_backend(ex.backend, pb.force_model) == "numba" else 1
-    runs = [share(rows) for rows in _shares(n, int(threads))]
-    if len(runs) == 1:
-        runs[0].run(progress=progress)
-    else:
-        # each share runs on its own thread, unsynchronised, until its samples are done; the
-        # batch ends where its last share does, so the others then go on to that step: what one
-        # lock-step batch computes, since no sample depends on another
-        with ThreadPoolExecutor(len(runs) - 1) as pool:
-            others = [pool.submit(r.run) for r in runs[1:]]
-            runs[0].run(progress=progress)
-            for f in others:
-                f.result()
-            end = max(r.k for r in runs)
-            others = [pool.submit(r.run, until=end) for r in runs[1:] if r.k < end]
-            if runs[0].k < end:
-                runs[0].run(until=end)
-            for f in others:
-                f.result()
-    if progress is not None:
-        progress(1.0)
-
-    saved_t = runs[0].saved_t
-    data = np.empty((7, n, len(saved_t)))  # (variable, sample, time)
-    starts = np.cumsum([0] + [r.n for r in runs])
-    if len(runs) == 1:
-        runs[0].collect(data)
-    else:
-        with ThreadPoolExecutor(len(runs)) as pool:
-            for f in [pool.submit(r.collect, data[:, a:b]) for r, a, b in zip(runs, starts[:-1], starts[1:])]:
-                f.result()
-    alive = np.concatenate([r.alive for r in runs])
-    done = np.concatenate([r.done for r in runs])
-    diverged_time = np.concatenate([r.diverged_time for r in runs])
-    reason = np.concatenate([r.reason for r in runs])
-    end_time = np.concatenate([r.end_time for r in runs])
-    names = ("u", "v", "r", "x", "y", "psi", "delta")
-    arrays = {name: data[i] for i, name in enumerate(names)}
-    arrays["n_P"] = np.repeat(pb.n_P[:, None], data.shape[-1], axis=1)
-    attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
-    ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
-    ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
-    ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at "
-                                           "which its stopping rule was met (NaN: it ran to the end); later points "
-                                           "are there only because other samples of the batch ran on"})
-    return ds
 
 
 # Fewest samples a thread's share gets: below this the per-step Python work outweighs the share's.

@@ -450,7 +450,8 @@ def _uq_manoeuvre(args):
 
 
 def _uq_inputs(args):
-    from uq import space_from_options
+    """Ship, manoeuvre, space and the campaign options (its chunks in --workdir, default OUT.parts)."""
+    from uq import CampaignOptions, space_from_options
 
     ship = _load_ship(args)
     space = space_from_options(ship.coefficients, spread=args.spread, path=args.from_file,
@@ -458,7 +459,9 @@ def _uq_inputs(args):
     workdir = args.workdir if args.workdir else Path(str(args.out) + ".parts")
     if workdir.exists() and not workdir.is_dir():
         raise UsageError(f"--workdir {workdir} is a file; expected a folder for the campaign's chunks")
-    return ship, _uq_manoeuvre(args), space, workdir
+    options = CampaignOptions(args.chunk_size, scheduler=args.scheduler, workers=args.workers, workdir=workdir,
+                              progress=not args.no_progress)
+    return ship, _uq_manoeuvre(args), space, options
 
 
 @contextmanager
@@ -477,13 +480,6 @@ def _campaign_folder(args, workdir: Path):
         shutil.rmtree(workdir, ignore_errors=True)
 
 
-def _campaign_options(args, workdir):
-    from uq import CampaignOptions
-
-    return CampaignOptions(args.chunk_size, scheduler=args.scheduler, workers=args.workers, workdir=workdir,
-                           progress=not args.no_progress)
-
-
 SMALL_SOBOL_N = 512
 """Below this many base points the command line warns that the Sobol indices are rough."""
 
@@ -491,10 +487,10 @@ SMALL_SOBOL_N = 512
 def cmd_sobol(args) -> int:
     from uq import run_sobol, save
 
-    ship, manoeuvre, space, workdir = _uq_inputs(args)
-    with _campaign_folder(args, workdir):
+    ship, manoeuvre, space, options = _uq_inputs(args)
+    with _campaign_folder(args, options.workdir):
         ds = run_sobol(ship, manoeuvre, space, args.n, args.seed, second_order=args.second_order,
-                       groups=not args.no_groups, max_failed=args.max_failed, options=_campaign_options(args, workdir))
+                       groups=not args.no_groups, max_failed=args.max_failed, options=options)
         save(ds, args.out)
     ranked, conf = ds["ST"].to_pandas(), ds["ST_conf"].to_pandas()
     print(f"wrote {args.out}; total-order indices S_T ± 95 % bootstrap interval (largest first):")
@@ -524,9 +520,9 @@ def _check_failures(ds, label: str) -> None:
 def cmd_montecarlo(args) -> int:
     from uq import run_montecarlo, save
 
-    ship, manoeuvre, space, workdir = _uq_inputs(args)
-    with _campaign_folder(args, workdir):
-        ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, options=_campaign_options(args, workdir))
+    ship, manoeuvre, space, options = _uq_inputs(args)
+    with _campaign_folder(args, options.workdir):
+        ds = run_montecarlo(ship, manoeuvre, space, args.n, args.seed, options=options)
         _check_failures(ds, "montecarlo")
         save(ds, args.out)
     print(f"wrote {args.out}; mean and 95 % interval:")

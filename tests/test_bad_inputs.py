@@ -347,6 +347,7 @@ API_CASES = [
     (lambda f: simulate(_ship(), rudder_rate_deg_s=0), ValueError, "rudder rate"),
     (lambda f: simulate(_ship(), solver=RK4(0)), ValueError, "dt"),
     (lambda f: simulate(_ship(), solver="rk4"), TypeError, "solver"),
+    (lambda f: simulate(_ship(), execution="numpy"), TypeError, "execution"),
     (lambda f: simulate(_ship(), _ship().coefficients.repeat(2), solver=mmg.Adaptive()), ValueError, "one coefficient sample"),
     (lambda f: CampaignOptions(executor="cluster"), ValueError, "executor"),
     (lambda f: simulate(_ship(), coefficients={"N_r": 1}), TypeError, "coefficients"),

@@ -38,7 +38,7 @@ import os
 import sys
 import time
 import uuid
-from contextlib import contextmanager
+from contextlib import contextmanager, nullcontext
 from pathlib import Path
 from typing import Callable, Iterable
 
@@ -309,16 +309,6 @@ def _call(model, index: int, chunk: Coefficients) -> xr.Dataset:
     return out.load()
 
 
-@contextmanager
-def executor_for(executor="local", scheduler=None, workers: int | None = None):
-    """An open :class:`Executor` (or the one given)."""
-    if isinstance(executor, Executor):
-        yield executor
-        return
-    with Executor(executor, scheduler, workers) as ex:
-        yield ex
-
-
 # --- the folder lock -------------------------------------------------------------------------
 
 LOCK_NAME = "campaign.lock"
@@ -408,6 +398,11 @@ class CampaignOptions:
             raise ValueError(f"chunk size must be a positive number of samples, got {self.chunk_size}")
         if not isinstance(self.executor, Executor) and self.executor not in ("serial", "local"):
             raise ValueError(f"executor must be 'serial', 'local' or an open uq.campaign.Executor, got {self.executor!r}")
+
+    def open(self):
+        """Context: the :class:`Executor` given (left open), or a new one (closed after)."""
+        given = isinstance(self.executor, Executor)
+        return nullcontext(self.executor) if given else Executor(self.executor, self.scheduler, self.workers)
 
 
 @dataclasses.dataclass
@@ -501,8 +496,8 @@ class Campaign:
     def run(self, executor=None, manifest: dict | None = None) -> xr.Dataset:
         """Evaluate the pending chunks and return all outputs concatenated over ``sample`` (0..n-1).
 
-        ``executor`` (a kind or an open :class:`Executor`) replaces the options' executor, scheduler and
-        workers. ``self.evaluated`` lists the chunks this call evaluated (the others came from the workdir).
+        ``executor`` (a kind or an open :class:`Executor`) replaces the options' executor and scheduler.
+        ``self.evaluated`` lists the chunks this call evaluated (the others came from the workdir).
         """
         if self.folder is None:
             return self._run(executor, manifest)
@@ -515,8 +510,7 @@ class Campaign:
             return self._run(executor, manifest)
 
     def _run(self, executor, manifest) -> xr.Dataset:
-        o = self.options
-        progress, where = resolve_progress(o.progress, self.name), (o.executor, o.scheduler, o.workers)
+        o, progress = self.options, resolve_progress(self.options.progress, self.name)
         results: dict[int, xr.Dataset] = {}
         if self.folder is not None:
             remove_dead_temporaries(self.folder)
@@ -543,7 +537,7 @@ class Campaign:
 
         if pending:
             try:
-                with executor_for(*(where if executor is None else (executor,))) as ex:
+                with (o if executor is None else dataclasses.replace(o, executor=executor, scheduler=None)).open() as ex:
                     ex.run(self.model, ((i, self.chunk_inputs(i)) for i in pending), on_result)
             except Exception as exc:
                 kept = f"; {len(results)} of {self.n_chunks} chunks are saved in {self.folder}, rerun to resume" if self.folder else ""

@@ -42,7 +42,7 @@ from SALib.sample import sobol as sobol_sample
 from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
-from uq.campaign import BOOKKEEPING, Campaign, CampaignOptions, executor_for, failed_samples, netcdf_attrs
+from uq.campaign import BOOKKEEPING, Campaign, CampaignOptions, failed_samples, netcdf_attrs
 from uq.outputs import SOBOL_SERIES, manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
@@ -310,7 +310,7 @@ def sobol_campaign(
     designs = [("parameter", None)] + ([("group", labels)] if labels else [])
     results = []
     counts = {}
-    with executor_for(options.executor, options.scheduler, options.workers) as ex:
+    with options.open() as ex:
         for factor, group_labels in designs:
             u, inputs = sobol_design(space, n, seed, second_order, group_labels)
             label = f"{name}-{factor}s" if labels else name
