@@ -1,9 +1,8 @@
 """mmg: the 3-DOF MMG manoeuvring model (Yasukawa & Yoshimura 2015), batched over coefficient samples.
 
-The vocabulary: ``load_ship(name)`` gives a :class:`Ship`; ``simulate(ship, coefficients, manoeuvre)``
-gives a trajectory (an ``xarray.Dataset`` over ``(sample, time)``; ``solver=RK4(step)`` or ``Adaptive()``,
-``execution=Execution(backend, threads, device)``); ``indices(trajectory)`` gives
-the ITTC indices over ``sample``; ``imo_criteria(...)`` the IMO MSC.137(76) verdict.
+The vocabulary: ``load_ship(name)`` gives a :class:`Ship`; ``simulate(ship, coefficients, manoeuvre, solver=RK4(),
+execution=Execution())`` a trajectory (an ``xarray.Dataset`` over ``(sample, time)``; ``solver=Adaptive()``: the
+reference); ``indices(trajectory)`` the ITTC indices over ``sample``; ``imo_criteria(...)`` the IMO MSC.137(76) verdict.
 """
 
 from mmg.lazy import lazy_package

@@ -1,12 +1,11 @@
 """The batched simulator: ``simulate(ship, coefficients, manoeuvre, solver=RK4(), execution=Execution())``.
 
-The solver is an argument: :class:`RK4` here, or the adaptive reference :class:`mmg.adaptive.Adaptive`; each
-gets a :data:`Problem` and returns the trajectory Dataset. One RK4 call runs one coefficient sample or a hundred
-thousand: the state is a ``(6, sample)`` array and every force function works on the whole batch; the only
-Python loop is over time steps. Each step runs where :class:`Execution` says (:mod:`mmg.backends`): numpy (the
-reference), Numba on all cores (the default when Numba is installed) or torch (CPU or CUDA). A sample that diverges
-(non-finite state, speed collapse, yaw runaway) is flagged, frozen and its later trajectory set
-to NaN; it never disturbs the others.
+The solver (:class:`RK4` here, or the reference :class:`mmg.adaptive.Adaptive`) is given a :data:`Problem` and
+returns the trajectory. One RK4 call runs one coefficient sample or a hundred thousand: the state is ``(6, sample)``
+and every force function works on the whole batch; the only Python loop is over time steps, each run where
+:class:`Execution` says (:mod:`mmg.backends`): numpy (the reference), Numba on all cores (the default when Numba is
+installed) or torch (CPU or CUDA). A sample that diverges (non-finite state, speed collapse, yaw runaway) is
+flagged, frozen and its later trajectory set to NaN; it never disturbs the others.
 """
 
 from __future__ import annotations
@@ -134,9 +133,9 @@ class RK4:
         attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
         ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
         ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
-        ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at "
-                                               "which its stopping rule was met (NaN: it ran to the end); later points "
-                                               "are there only because other samples of the batch ran on"})
+        ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved "
+                                               "point at which its stopping rule was met (NaN: it ran to the end); "
+                                               "later points are there only because other samples of the batch ran on"})
         return ds
 
 

@@ -48,7 +48,8 @@ _SCRIPT = textwrap.dedent("""
             time.sleep(0.005)
         rows = np.random.default_rng(3).normal(size=(60, 2))
         model = Logged(Slowed(Linear(("p", "q"), (2.0, -1.0), intercept=0.5), delay_s=0.3), log)
-        campaign = Campaign(model, Coefficients(("p", "q"), rows), CampaignOptions(10, workdir=work, progress=None), name="shared")
+        options = CampaignOptions(10, workdir=work, progress=None)
+        campaign = Campaign(model, Coefficients(("p", "q"), rows), options, name="shared")
         # the log path is a model field, so it is in the key: give the key by hand to share the folder
         campaign.key = "shared-test"
         save_netcdf(campaign.run("serial"), out)
@@ -89,7 +90,8 @@ def _rows():
 
 def test_a_held_folder_is_refused_after_the_timeout_naming_the_folder_and_the_holder(tmp_path):
     inputs = Coefficients(("p", "q"), _rows())
-    campaign = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, CampaignOptions(20, workdir=tmp_path, progress=None, lock_timeout=0.3))
+    options = CampaignOptions(20, workdir=tmp_path, progress=None, lock_timeout=0.3)
+    campaign = Campaign(Linear(("p", "q"), (2.0, -1.0)), inputs, options)
     campaign.folder.mkdir(parents=True)
     holder = subprocess.Popen([sys.executable, "-c", textwrap.dedent(f"""
         import sys, time

@@ -69,7 +69,8 @@ def test_zigzag_over_coefficient_spreads_match_adaptive_solution(l7, angle, step
     unit = l7.particulars.Lpp / l7.particulars.U0
     ref = np.array([zigzag_indices(simulate(l7, coef.select([i]), man, solver=Adaptive())).overshoot_deg.values[0, :3]
                     for i in range(coef.n_samples)])
-    rk4 = zigzag_indices(simulate(l7, coef, man, solver=RK4(None if step is None else step * unit))).overshoot_deg.values[:, :3]
+    solver = RK4(None if step is None else step * unit)
+    rk4 = zigzag_indices(simulate(l7, coef, man, solver=solver)).overshoot_deg.values[:, :3]
     assert np.isfinite(ref).all() and np.isfinite(rk4).all()
     np.testing.assert_allclose(rk4, ref, atol=0.05, rtol=0)
 

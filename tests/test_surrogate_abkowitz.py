@@ -40,7 +40,8 @@ def truth_runs(symmetric_l7):
     Saved about every 0.1 Lpp/U0 (steps of 0.08 and 0.02 Lpp/U0), finer than the default steps'
     saving: the captive plan below takes a row from every saved state."""
     unit = symmetric_l7.particulars.Lpp / symmetric_l7.particulars.U0
-    return [mmg.simulate(symmetric_l7, manoeuvre=m, solver=mmg.RK4((0.08 if m.name == "turning" else 0.02) * unit)) for m in MANOEUVRES]
+    return [mmg.simulate(symmetric_l7, manoeuvre=m, solver=mmg.RK4((0.08 if m.name == "turning" else 0.02) * unit))
+            for m in MANOEUVRES]
 
 
 @pytest.fixture(scope="module")

@@ -158,7 +158,8 @@ def test_dask_gives_the_same_sobol_indices_as_the_local_pool(dask_cluster):
     space = ParameterSpace.from_spread(ship.coefficients, 0.1, names=("Y_v", "N_r"))
     args = (ship, ZigZag(20, 20), space, 8, 1)
     local = run_sobol(*args, n_times=10, options=CampaignOptions(16, "local", workers=2, progress=None))
-    dask = run_sobol(*args, n_times=10, options=CampaignOptions(16, scheduler=dask_cluster.scheduler_address, progress=None))
+    dask = run_sobol(*args, n_times=10,
+                     options=CampaignOptions(16, scheduler=dask_cluster.scheduler_address, progress=None))
     assert dask.attrs["executor"].startswith("dask")
     xr.testing.assert_identical(_without_executor(local), _without_executor(dask))
     assert {"S1", "ST", "S1_series", "ST_group"} <= set(dask.data_vars)
@@ -170,5 +171,6 @@ def test_dask_gives_the_same_monte_carlo_as_serial(dask_cluster):
     space = _linear_space()
     serial = montecarlo_campaign(LINEAR, space, 100, seed=4, options=CampaignOptions(16, "serial", progress=None))
     with Client(dask_cluster) as client:
-        dask = montecarlo_campaign(LINEAR, space, 100, seed=4, options=CampaignOptions(16, scheduler=client, progress=None))
+        dask = montecarlo_campaign(LINEAR, space, 100, seed=4,
+                                   options=CampaignOptions(16, scheduler=client, progress=None))
     xr.testing.assert_identical(serial, dask)

@@ -67,7 +67,8 @@ def _correlated_linear():
 def test_decorrelated_coordinates_and_groups_of_a_correlated_linear_model():
     space, model, cov, w = _correlated_linear()
     groups = {"A": ("a1", "a2"), "B": ("b1", "b2")}
-    ds = sobol_campaign(model, space, 1024, seed=2, groups=groups, options=CampaignOptions(4096, "serial", progress=None))
+    ds = sobol_campaign(model, space, 1024, seed=2, groups=groups,
+                        options=CampaignOptions(4096, "serial", progress=None))
     ds = ds.sel(output="y")
     var = w @ cov @ w
     # coordinate z_i contributes (L' w)_i^2 of the variance: additive, so S1 = ST

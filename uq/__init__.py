@@ -1,11 +1,10 @@
 """uq: parameter spaces, Sobol sensitivity and Monte Carlo propagation through mmg, in chunked campaigns.
 
 The vocabulary: a :class:`ParameterSpace` says which coefficients vary and how;
-``run_sobol(ship, manoeuvre, space, n, seed)`` and ``run_montecarlo(ship, manoeuvre, space, n,
-seed)`` give ``xarray.Dataset`` results that save to NetCDF (how they run: ``options=CampaignOptions(...)``,
-shared by both); underneath, a :class:`Campaign`
-evaluates any picklable model in chunks, serially, on a local process pool or on a Dask cluster,
-and resumes from its finished chunks.
+``run_sobol(ship, manoeuvre, space, n, seed)`` and ``run_montecarlo(ship, manoeuvre, space, n, seed)`` give
+``xarray.Dataset`` results that save to NetCDF; underneath, a :class:`Campaign` evaluates any picklable model in
+chunks (both take how as ``options=CampaignOptions(...)``), serially, on a local process pool or on a Dask
+cluster, and resumes from its finished chunks.
 """
 
 from uq.campaign import Campaign, CampaignError, CampaignOptions, StderrProgress

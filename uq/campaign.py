@@ -397,7 +397,8 @@ class CampaignOptions:
         if self.chunk_size < 1:
             raise ValueError(f"chunk size must be a positive number of samples, got {self.chunk_size}")
         if not isinstance(self.executor, Executor) and self.executor not in ("serial", "local"):
-            raise ValueError(f"executor must be 'serial', 'local' or an open uq.campaign.Executor, got {self.executor!r}")
+            raise ValueError(f"executor must be 'serial', 'local' or an open uq.campaign.Executor, "
+                             f"got {self.executor!r}")
 
     def open(self):
         """Context: the :class:`Executor` given (left open), or a new one (closed after)."""
@@ -490,7 +491,8 @@ class Campaign:
         if manifest.exists():
             return
         info = {"name": self.name, "key": self.key, "n_samples": self.n_samples,
-                "chunk_size": self.options.chunk_size, "n_chunks": self.n_chunks, "format": FORMAT_VERSION, **(extra or {})}
+                "chunk_size": self.options.chunk_size, "n_chunks": self.n_chunks, "format": FORMAT_VERSION,
+                **(extra or {})}
         write_text_atomic(manifest, json.dumps(info, indent=1, default=str))
 
     def run(self, executor=None, manifest: dict | None = None) -> xr.Dataset:
@@ -537,7 +539,8 @@ class Campaign:
 
         if pending:
             try:
-                with (o if executor is None else dataclasses.replace(o, executor=executor, scheduler=None)).open() as ex:
+                options = o if executor is None else dataclasses.replace(o, executor=executor, scheduler=None)
+                with options.open() as ex:
                     ex.run(self.model, ((i, self.chunk_inputs(i)) for i in pending), on_result)
             except Exception as exc:
                 kept = f"; {len(results)} of {self.n_chunks} chunks are saved in {self.folder}, rerun to resume" if self.folder else ""
