@@ -7,7 +7,17 @@ reference); ``indices(trajectory)`` the ITTC indices over ``sample``; ``imo_crit
 
 from mmg.lazy import lazy_package
 
+_MANOEUVRES = {
+    "Straight": "mmg.manoeuvres",
+    "Turning": "mmg.manoeuvres",
+    "PullOut": "mmg.manoeuvres",
+    "ZigZag": "mmg.manoeuvres",
+    "Spiral": "mmg.manoeuvres",
+}
+"""The manoeuvre classes (name -> module): :func:`mmg.manoeuvres.registry` imports their modules."""
+
 _EXPORTS = {
+    **_MANOEUVRES,
     "Coefficients": "mmg.coefficients",
     "PARAMETERS": "mmg.coefficients",
     "Particulars": "mmg.ship",
@@ -16,10 +26,6 @@ _EXPORTS = {
     "load_coefficients": "mmg.datasets",
     "available_ships": "mmg.datasets",
     "available_coefficient_sets": "mmg.datasets",
-    "Spiral": "mmg.manoeuvres",
-    "Straight": "mmg.manoeuvres",
-    "Turning": "mmg.manoeuvres",
-    "ZigZag": "mmg.manoeuvres",
     "pull_out": "mmg.manoeuvres",
     "simulate": "mmg.simulate",
     "RK4": "mmg.simulate",
@@ -49,22 +55,7 @@ _EXPORTS = {
     "virtual_captive_test": "mmg.virtual_tank",
 }
 
-__all__ = [
-    "Coefficients",
-    "PARAMETERS",
-    "Particulars",
-    "Ship",
-    "load_ship",
-    "load_coefficients",
-    "available_ships",
-    "available_coefficient_sets",
-    "Spiral", "Straight", "Turning", "ZigZag", "pull_out", "simulate", "RK4", "Execution", "Adaptive",
-    "indices", "turning_indices", "zigzag_indices", "spiral_indices", "pullout_indices",
-    "imo_criteria", "imo_verdict_json", "imo_for_trajectory",
-    "read_marin", "read_csv_run", "write_csv_run", "read_run", "data_dir", "marin_run_path",
-    "CaptiveDataError", "read_captive", "write_captive", "captive_frame", "read_hmri",
-    "MeasurementModel", "paper_plan", "virtual_captive_test",
-]
+__all__ = list(_EXPORTS)
 __version__ = "0.1.0"
 
 lazy_package(__name__, _EXPORTS)

@@ -18,6 +18,7 @@ import pandas as pd
 import xarray as xr
 
 from mmg.indices import indices as manoeuvre_indices
+from mmg.manoeuvres import registry
 
 STANDARD = "IMO MSC.137(76)"
 COLUMNS = ("criterion", "description", "value", "limit", "unit", "passed", "note", "reference")
@@ -192,7 +193,8 @@ def imo_verdict_json(criteria: pd.DataFrame) -> dict:
 
 
 def imo_for_trajectory(traj: xr.Dataset, indices: xr.Dataset | None = None, *, sample: int = 0, scale: float | None = None) -> dict:
-    """The JSON verdict (:func:`imo_verdict_json`) on what one run can show: a turn, a 10/10 or a 20/20 zig-zag.
+    """The JSON verdict (:func:`imo_verdict_json`) on what one run can show (its manoeuvre's
+    ``imo_tests``: a turn, a 10/10 or a 20/20 zig-zag).
 
     L and V are the run's attributes ``Lpp`` [m] and ``U0`` [m/s]; ``scale`` (full-scale length /
     the run's) defaults to the attribute ``scale`` (1 where absent). ``indices`` are computed
@@ -205,13 +207,7 @@ def imo_for_trajectory(traj: xr.Dataset, indices: xr.Dataset | None = None, *, s
         scale = traj.attrs.get("scale", 1.0)
         scale = float(scale) if isinstance(scale, (int, float, np.number)) else 1.0
     found = manoeuvre_indices(traj) if indices is None else indices
-    tests = {}
-    if traj.attrs.get("manoeuvre") == "turning":
-        tests["turning"] = found
-    elif traj.attrs.get("manoeuvre") == "zigzag":
-        angles = {abs(float(found.attrs.get(name, math.nan))) for name in ("rudder_angle_deg", "heading_angle_deg")}
-        angles = {angle for angle in angles if math.isfinite(angle)}
-        if angles in ({10.0}, {20.0}):
-            tests[f"zigzag_{int(angles.pop())}"] = found
+    kind = registry().get(traj.attrs.get("manoeuvre"))
+    tests = {} if kind is None else kind.imo_tests(found)
     criteria = imo_criteria(float(traj.attrs["Lpp"]), float(traj.attrs["U0"]), sample=sample, scale=scale, **tests)
     return imo_verdict_json(criteria)

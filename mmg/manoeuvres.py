@@ -7,7 +7,13 @@ it at any stage of a step. Events (a zig-zag's heading reaching b, a spiral's ne
 changes of :meth:`Manoeuvre.event` from negative to positive; :meth:`Manoeuvre.on_event` updates
 the rudder state of the samples that had one. The simulator locates each sample's event inside
 its step (on a cubic Hermite interpolant of the event function when :meth:`Manoeuvre.event_slope`
-gives its rate, else on a straight line) and finishes the step from there under the new law. Adding a manoeuvre touches this file only.
+gives its rate, else on a straight line) and finishes the step from there under the new law.
+
+A manoeuvre owns its identity: its :attr:`~Manoeuvre.key` (``attrs["manoeuvre"]`` of its trajectories), its
+attributes and their round trip (:meth:`~Manoeuvre.attrs`, :meth:`~Manoeuvre.from_attrs`), its command-line
+:attr:`~Manoeuvre.options` (:func:`build`, the one builder from options), its indices and its UQ outputs. A
+class with a key registers itself (:func:`registry`); one in a file of its own is found through the package's
+manoeuvre exports (``mmg._MANOEUVRES``), so adding a manoeuvre is that file, its tests and its export line.
 
 Angles at this interface are degrees (``rudder_deg``), radians inside; positive rudder turns the
 ship to starboard.
@@ -15,11 +21,60 @@ ship to starboard.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+import importlib
+import math
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+import mmg
+from mmg.ittc import STEADY_RUN_DEG, turning_indices, zigzag_indices
+
 SIDES = ("starboard", "port")
+TURNING_OUTPUTS = (
+    "advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp",
+    "speed_ratio", "time_to_90_s", "time_to_180_s",
+)
+STEADY_OUTPUTS = ("steady_turning_diameter_lpp", "speed_ratio")
+"""Turning outputs of the steady turn: computed from a run to :data:`mmg.ittc.STEADY_RUN_DEG` whatever the turn's end."""
+_REGISTRY: dict[str, type] = {}
+
+
+def registry() -> dict[str, type]:
+    """Every manoeuvre class by key, in the order defined: the modules of the package's manoeuvre exports
+    (``mmg._MANOEUVRES``) are imported first, so that each class has registered itself."""
+    for module in dict.fromkeys(mmg._MANOEUVRES.values()):
+        importlib.import_module(module)
+    return dict(_REGISTRY)
+
+
+def manoeuvre_class(key) -> type:
+    """The manoeuvre class of ``key`` (``attrs["manoeuvre"]``, a ``mmguq simulate`` subcommand)."""
+    classes = registry()
+    if key not in classes:
+        raise ValueError(f"unknown manoeuvre {key!r} (known: {', '.join(classes)})")
+    return classes[key]
+
+
+def build(key: str, **options) -> "Manoeuvre":
+    """The manoeuvre ``key`` from its command-line options (:attr:`Manoeuvre.options`; missing ones: defaults)."""
+    return manoeuvre_class(key).from_options(**options)
+
+
+@dataclass(frozen=True)
+class Option:
+    """A manoeuvre's command-line option ``--name`` (underscores as dashes); ``nonzero``: 0 is refused."""
+
+    name: str
+    default: object
+    help: str
+    type: type = float
+    choices: tuple | None = None
+    nonzero: bool = False
+
+    @property
+    def flag(self) -> str:
+        return "--" + self.name.replace("_", "-")
 
 
 @dataclass
@@ -75,13 +130,37 @@ def _side_sign(first: str) -> float:
 
 
 class Manoeuvre:
-    """Base: a rudder law (initial command, events) plus a stopping rule and a time limit."""
+    """Base: a rudder law (initial command, events) plus a stopping rule and a time limit.
 
-    name = "manoeuvre"
+    Class attributes: ``key`` (None: not registered), ``summary`` (one line of help), ``options`` (None: not
+    on the command line), ``indices`` (``indices(traj, **options) -> Dataset``, None: no indices; it reads the
+    trajectory alone, so measured runs get them too), ``outputs`` (the scalar UQ outputs: names of index
+    variables, ``{dim}_{k}_{rest}`` for number k of ``{dim}_{rest}``) and ``sobol_series``.
+    """
+
+    key: str | None = None
+    summary = ""
+    options: tuple | None = None
+    indices = None
+    outputs: tuple = ()
+    sobol_series: tuple = ()
     # Default RK4 step in Lpp/U0: the turning circle's and the zig-zag's are the largest shown by
     # tests/test_convergence.py to reproduce a tight-tolerance solve_ivp within 1e-3 Lpp (turning
     # indices) and 0.05 deg (zig-zag overshoots) with a margin for coefficient spreads.
     default_step = 0.02
+
+    def __init_subclass__(cls, **kwargs):
+        super().__init_subclass__(**kwargs)
+        key = cls.__dict__.get("key")
+        if key is not None:
+            if key in _REGISTRY and _REGISTRY[key].__qualname__ != cls.__qualname__:
+                raise TypeError(f"manoeuvre key {key!r} of {cls.__qualname__} is taken by {_REGISTRY[key].__qualname__}")
+            _REGISTRY[key] = cls
+
+    @property
+    def name(self) -> str:
+        """The key (the attribute's earlier name)."""
+        return self.key
 
     def initial_command_deg(self) -> float:
         raise NotImplementedError
@@ -111,7 +190,50 @@ class Manoeuvre:
         return self.max_lengths * self.length_time
 
     def attrs(self) -> dict:
-        return {"manoeuvre": self.name}
+        """Trajectory attributes: the key and every field (read back by :meth:`from_attrs`)."""
+        return {"manoeuvre": self.key, **{f.name: getattr(self, f.name) for f in fields(self)}}
+
+    @classmethod
+    def from_attrs(cls, attrs) -> "Manoeuvre":
+        """The manoeuvre a trajectory's attributes record (on the base class: of the class they name)."""
+        if cls is Manoeuvre:
+            return manoeuvre_class(attrs.get("manoeuvre")).from_attrs(attrs)
+        return cls(**{f.name: attrs[f.name] for f in fields(cls) if f.name in attrs})
+
+    @classmethod
+    def _option_values(cls, values: dict) -> dict:
+        """``values`` with the defaults of the options not given, checked."""
+        known = {o.name: o for o in cls.options or ()}
+        unknown = sorted(set(values) - set(known))
+        if unknown:
+            raise ValueError(f"unknown option(s) {', '.join(unknown)} for a {cls.key} (known: {', '.join(known)})")
+        given = {name: values.get(name, o.default) for name, o in known.items()}
+        for name, o in known.items():
+            if o.nonzero and given[name] == 0:
+                raise ValueError(f"{o.flag} must be a non-zero angle in deg ({cls.key}: {o.help})")
+        return given
+
+    @classmethod
+    def from_options(cls, **values) -> "Manoeuvre":
+        """The manoeuvre from its command-line option values (:attr:`options`)."""
+        raise ValueError(f"the {cls.key or cls.__name__} manoeuvre takes no command-line options")
+
+    def default_outputs(self) -> tuple:
+        """The outputs a UQ study takes when it names none."""
+        return self.outputs
+
+    def simulated_for(self, outputs) -> "Manoeuvre":
+        """The manoeuvre to simulate for the UQ ``outputs`` (a longer run where they need one)."""
+        return self
+
+    def output_indices(self, traj, outputs):
+        """The indices the UQ ``outputs`` are read from, of a batch simulated with :meth:`simulated_for`."""
+        return self.indices(traj)
+
+    @classmethod
+    def imo_tests(cls, indices) -> dict:
+        """The arguments of :func:`mmg.imo.imo_criteria` that ``indices`` of this run fill."""
+        return {}
 
 
 @dataclass
@@ -119,7 +241,7 @@ class Straight(Manoeuvre):
     """Straight run with the rudder amidships for ``duration_s`` seconds."""
 
     duration_s: float = 100.0
-    name = "straight"
+    key = "straight"
 
     def initial_command_deg(self):
         return 0.0
@@ -139,7 +261,12 @@ class Turning(Manoeuvre):
     pullout: bool = False
     pullout_lengths: float = 15.0
     max_lengths: float = 60.0
-    name = "turning"
+    key = "turning"
+    summary = "turning circle (positive rudder: starboard turn)"
+    options = (Option("rudder", 35.0, "rudder angle [deg], positive to starboard", nonzero=True),
+               Option("until_heading", 720.0, "stop at this heading change [deg]; the steady diameter needs about 720"))
+    indices = staticmethod(turning_indices)
+    outputs = TURNING_OUTPUTS
     # advance, transfer, tactical diameter within 1.4e-4 Lpp of the adaptive solution at this step
     # (3.4e-4 over +-10 % coefficient spreads), steady diameter within 6.9e-4 (tests/test_convergence.py)
     default_step = 0.4
@@ -180,17 +307,88 @@ class Turning(Manoeuvre):
 
     def attrs(self):
         return {
-            "manoeuvre": "pullout" if self.pullout else self.name,
+            "manoeuvre": "pullout" if self.pullout else self.key,
             "rudder_angle_deg": abs(self.rudder_deg),
             "first_rudder": SIDES[0] if self.rudder_deg > 0 else SIDES[1],
-            "until_heading_deg": self.until_heading_deg,
+            "until_heading_deg": float(self.until_heading_deg),
+            "pullout_lengths": float(self.pullout_lengths),
+            "max_lengths": float(self.max_lengths),
         }
 
+    @classmethod
+    def from_attrs(cls, attrs):
+        rudder = _side_sign(attrs.get("first_rudder", SIDES[0])) * float(attrs.get("rudder_angle_deg", 35.0))
+        kept = {k: float(attrs[k]) for k in ("until_heading_deg", "pullout_lengths", "max_lengths") if k in attrs}
+        return cls(rudder, **kept)
 
-def pull_out(rudder_deg: float = 35.0, steady_heading_deg: float = 360.0, lengths_after: float = 15.0) -> Turning:
-    """Pull-out test (ITTC): steady turn, then rudder amidships; the yaw rate decays to zero
-    (stable ship) or to a residual rate (unstable)."""
-    return Turning(rudder_deg=rudder_deg, until_heading_deg=steady_heading_deg, pullout=True, pullout_lengths=lengths_after)
+    @classmethod
+    def from_options(cls, **values):
+        o = cls._option_values(values)
+        return cls(o["rudder"], until_heading_deg=o["until_heading"])
+
+    def default_outputs(self):
+        """A turn stopped before 360 deg has no steady diameter."""
+        return tuple(n for n in self.outputs if abs(self.until_heading_deg) >= 360.0 or n not in STEADY_OUTPUTS)
+
+    def simulated_for(self, outputs):
+        if any(n in STEADY_OUTPUTS for n in outputs) and self.until_heading_deg < STEADY_RUN_DEG:
+            # the steady turn needs about two revolutions (mmg.ittc): the run goes on to 720 deg, the other
+            # indices are taken from it cut at the manoeuvre's own heading (output_indices)
+            return replace(self, until_heading_deg=STEADY_RUN_DEG)
+        return self
+
+    def _own_turn(self, traj):
+        """The trajectory with each sample cut (NaN) after it first reached its stopping heading."""
+        change = math.copysign(1.0, self.rudder_deg) * traj["psi"].transpose("sample", "time").values
+        with np.errstate(invalid="ignore"):
+            reached = change >= math.radians(self.until_heading_deg)
+        first = np.where(reached.any(axis=1), reached.argmax(axis=1), change.shape[1])
+        after = np.arange(change.shape[1])[None, :] > first[:, None]
+        cut = traj.copy()
+        for name in ("u", "v", "r", "x", "y", "psi", "delta", "n_P"):
+            da = traj[name].transpose("sample", "time")
+            cut[name] = da.copy(data=np.where(after, np.nan, da.values))
+        return cut
+
+    def output_indices(self, traj, outputs):
+        """Each sample's indices from its own turn (the batch runs on until its slowest sample stops)."""
+        idx = turning_indices(self._own_turn(traj))
+        steady = [n for n in outputs if n in STEADY_OUTPUTS]
+        if steady and self.until_heading_deg < STEADY_RUN_DEG:
+            # each sample cut at its own 720 deg, so that its revolution does not depend on the batch
+            longer = turning_indices(replace(self, until_heading_deg=STEADY_RUN_DEG)._own_turn(traj))
+            idx = idx.assign({n: longer[n] for n in steady})
+        return idx
+
+    @classmethod
+    def imo_tests(cls, indices):
+        return {"turning": indices}
+
+
+@dataclass
+class PullOut(Turning):
+    """Pull-out test (ITTC): steady turn, then rudder amidships; the yaw rate decays to zero (stable ship)
+    or to a residual rate (unstable)."""
+
+    until_heading_deg: float = 360.0
+    pullout: bool = True
+    key = "pullout"
+    summary = "pull-out: steady turn, then rudder amidships"
+    options = (Option("rudder", 35.0, "rudder angle [deg] of the turn", nonzero=True),
+               Option("until_heading", 360.0, "heading change [deg] at which the rudder returns"),
+               Option("lengths_after", 40.0, "ship lengths run after the rudder returns"))
+    indices = None
+    outputs = ()
+
+    @classmethod
+    def from_options(cls, **values):
+        o = cls._option_values(values)
+        return pull_out(o["rudder"], o["until_heading"], o["lengths_after"])
+
+
+def pull_out(rudder_deg: float = 35.0, steady_heading_deg: float = 360.0, lengths_after: float = 15.0) -> PullOut:
+    """The :class:`PullOut` after a turn to ``steady_heading_deg``, run on for ``lengths_after`` ship lengths."""
+    return PullOut(rudder_deg=rudder_deg, until_heading_deg=steady_heading_deg, pullout_lengths=lengths_after)
 
 
 @dataclass
@@ -206,7 +404,15 @@ class ZigZag(Manoeuvre):
     first: str = "starboard"
     overshoots: int = 3
     max_lengths: float = 60.0
-    name = "zigzag"
+    key = "zigzag"
+    summary = "zig-zag a/b"
+    options = (Option("angle", 20.0, "rudder angle a [deg]; negative: first rudder to port", nonzero=True),
+               Option("heading", None, "heading change b [deg] (default: a)", nonzero=True),
+               Option("first", None, "side of the first rudder (default: starboard, or port for a negative --angle)",
+                      type=str, choices=SIDES),
+               Option("overshoots", 3, "overshoots to complete", type=int))
+    indices = staticmethod(zigzag_indices)
+    sobol_series = ("psi_deg", "r_deg_s")
     # reversals located inside the step: overshoots within 0.008 deg of the adaptive solution at
     # this step, 0.015 deg over +-10 % coefficient spreads (tests/test_convergence.py)
     default_step = 0.3
@@ -242,11 +448,47 @@ class ZigZag(Manoeuvre):
 
     def attrs(self):
         return {
-            "manoeuvre": self.name,
+            "manoeuvre": self.key,
             "rudder_angle_deg": self.rudder_deg,
             "heading_angle_deg": self.heading_deg,
             "first_rudder": self.first,
+            "overshoots": int(self.overshoots),
+            "max_lengths": float(self.max_lengths),
         }
+
+    @classmethod
+    def from_attrs(cls, attrs):
+        kept = {k: attrs[k] for k in ("overshoots", "max_lengths") if k in attrs}
+        return cls(float(attrs.get("rudder_angle_deg", 20.0)), attrs.get("heading_angle_deg"),
+                   str(attrs.get("first_rudder", SIDES[0])), **kept)
+
+    @classmethod
+    def from_options(cls, **values):
+        """A negative ``angle`` is a first rudder to port (``first`` may say so too, not the contrary)."""
+        o = cls._option_values(values)
+        first = o["first"] or "starboard"
+        if o["angle"] < 0:
+            if o["first"] == "starboard":
+                raise ValueError(f"--angle {o['angle']:g} means first rudder to port, but --first starboard was given: "
+                                 "give a positive angle with --first, or a negative angle alone")
+            first = "port"
+        return cls(abs(o["angle"]), o["heading"], first=first, overshoots=o["overshoots"])
+
+    @property
+    def outputs(self):
+        """Overshoots 1..K and their times, reversal times 1..K+1, time to check and period (K >= 2)."""
+        names = []
+        for k in range(1, self.overshoots + 1):
+            names += [f"overshoot_{k}_deg", f"overshoot_{k}_time_s"]
+        names += [f"reversal_{k}_time_s" for k in range(1, self.overshoots + 2)]
+        return tuple(names + ["time_to_check_s"] + (["period_s"] if self.overshoots >= 2 else []))
+
+    @classmethod
+    def imo_tests(cls, indices):
+        """The 10/10 or the 20/20 zig-zag of MSC.137(76)."""
+        angles = {abs(float(indices.attrs.get(name, np.nan))) for name in ("rudder_angle_deg", "heading_angle_deg")}
+        angles = {angle for angle in angles if np.isfinite(angle)}
+        return {f"zigzag_{int(angles.pop())}": indices} if angles in ({10.0}, {20.0}) else {}
 
 
 def spiral_steps(max_rudder_deg: float = 20.0, steps_deg=(20, 15, 10, 5, 3, 1, 0)) -> tuple[float, ...]:
@@ -267,7 +509,10 @@ class Spiral(Manoeuvre):
 
     rudders_deg: tuple = field(default_factory=spiral_steps)
     hold_lengths: float = 25.0
-    name = "spiral"
+    key = "spiral"
+    summary = "direct spiral, rudder stepped down and back up"
+    options = (Option("max_rudder", 20.0, "largest rudder angle [deg]", nonzero=True),
+               Option("hold_lengths", 25.0, "ship lengths each step is held"))
 
     def __post_init__(self):
         self.rudders_deg = tuple(_check_angle("spiral rudder angle", a) for a in self.rudders_deg)
@@ -296,7 +541,18 @@ class Spiral(Manoeuvre):
 
     def attrs(self):
         return {
-            "manoeuvre": self.name,
+            "manoeuvre": self.key,
             "spiral_rudders_deg": np.asarray(self.rudders_deg, dtype=float),
             "hold_time_s": self.hold_time(),
+            "hold_lengths": float(self.hold_lengths),
         }
+
+    @classmethod
+    def from_attrs(cls, attrs):
+        rudders = tuple(float(a) for a in np.atleast_1d(attrs["spiral_rudders_deg"]))
+        return cls(rudders, **({"hold_lengths": float(attrs["hold_lengths"])} if "hold_lengths" in attrs else {}))
+
+    @classmethod
+    def from_options(cls, **values):
+        o = cls._option_values(values)
+        return cls(spiral_steps(o["max_rudder"]), hold_lengths=o["hold_lengths"])

@@ -105,15 +105,7 @@ def _check_arguments(args) -> None:
                         ("--samples", 1), ("--n-bootstrap", 2), ("--members", 1)):
         at_least(option, low)
     if args.command in ("simulate", "sobol", "montecarlo"):
-        kind = args.manoeuvre
-        if kind in ("turning", "pullout") and getattr(args, "rudder", None) == 0:
-            raise UsageError("--rudder must be a non-zero angle in deg (positive to starboard): a turn needs a rudder")
-        if kind == "zigzag" and args.angle == 0:
-            raise UsageError("--angle (zig-zag rudder angle a) must be a non-zero angle in deg")
-        if kind == "zigzag" and args.heading == 0:
-            raise UsageError("--heading (zig-zag heading change b) must be a non-zero angle in deg")
-        if kind == "spiral" and args.max_rudder == 0:
-            raise UsageError("--max-rudder must be a non-zero angle in deg")
+        _manoeuvre(args)  # its options checked before any work
     if args.command == "montecarlo":
         at_least("--n", 2)
     if args.command == "sobol":
@@ -177,28 +169,17 @@ def _ship(args):
 
 
 def _manoeuvre(args):
-    from mmg.manoeuvres import Spiral, Turning, ZigZag, pull_out, spiral_steps
+    """The manoeuvre ``args.manoeuvre`` from its options (:func:`mmg.manoeuvres.build`)."""
+    from mmg.manoeuvres import build, manoeuvre_class
 
-    kind = args.manoeuvre
-    if kind == "turning":
-        return Turning(args.rudder, until_heading_deg=args.until_heading)
-    if kind == "pullout":
-        return pull_out(args.rudder, steady_heading_deg=args.until_heading, lengths_after=args.lengths_after)
-    if kind == "zigzag":
-        return ZigZag(abs(args.angle), args.heading, first=_first_side(args), overshoots=args.overshoots)
-    if kind == "spiral":
-        return Spiral(spiral_steps(args.max_rudder), hold_lengths=args.hold_lengths)
-    raise UsageError(f"unknown manoeuvre {kind!r}")
+    return build(args.manoeuvre, **{o.name: getattr(args, o.name) for o in manoeuvre_class(args.manoeuvre).options})
 
 
-def _first_side(args) -> str:
-    """The zig-zag's first rudder side: ``--first``, or from the sign of ``--angle`` (negative: port)."""
-    if args.angle < 0:
-        if args.first == "starboard":
-            raise UsageError(f"--angle {args.angle:g} means first rudder to port, but --first starboard was given: "
-                             "give a positive angle with --first, or a negative angle alone")
-        return "port"
-    return args.first or "starboard"
+def _add_manoeuvre_options(p, options, defaults=None, helps=None) -> None:
+    """The argparse options of a manoeuvre's :class:`mmg.manoeuvres.Option` s."""
+    for o in options:
+        p.add_argument(o.flag, type=o.type, choices=o.choices, default=(defaults or {}).get(o.name, o.default),
+                       help=(helps or {}).get(o.name, o.help))
 
 
 INTEGER_INDICES = ("turn_direction", "first_turn_direction")
@@ -266,10 +247,11 @@ def cmd_simulate(args) -> int:
     from mmg.trajectory import save_netcdf
 
     ship = _ship(args)
-    traj = _simulate_one(ship, args, _manoeuvre(args))
+    manoeuvre = _manoeuvre(args)
+    traj = _simulate_one(ship, args, manoeuvre)
     report = {"ship": ship.name, "coefficients": ship.coefficient_set, "manoeuvre": traj.attrs["manoeuvre"],
               "n_P_rps": float(traj.n_P.values[0, 0]), "rudder_rate_deg_s": float(traj.attrs["rudder_rate_deg_s"])}
-    if args.manoeuvre in ("turning", "zigzag"):
+    if manoeuvre.indices is not None:
         report["indices"] = indices_summary(traj)
         report["imo"] = imo_summary(traj)
     elif args.manoeuvre == "spiral":
@@ -441,14 +423,6 @@ def cmd_captive_hmri(args) -> int:
     return 0
 
 
-def _uq_manoeuvre(args):
-    from mmg.manoeuvres import Turning, ZigZag
-
-    if args.manoeuvre == "turning":
-        return Turning(args.rudder, until_heading_deg=args.until_heading)
-    return ZigZag(abs(args.angle), args.heading, first=_first_side(args), overshoots=args.overshoots)
-
-
 def _uq_inputs(args):
     """Ship, manoeuvre, space and the campaign options (its chunks in --workdir, default OUT.parts)."""
     from uq import CampaignOptions, space_from_options
@@ -461,7 +435,7 @@ def _uq_inputs(args):
         raise UsageError(f"--workdir {workdir} is a file; expected a folder for the campaign's chunks")
     options = CampaignOptions(args.chunk_size, scheduler=args.scheduler, workers=args.workers, workdir=workdir,
                               progress=not args.no_progress)
-    return ship, _uq_manoeuvre(args), space, options
+    return ship, _manoeuvre(args), space, options
 
 
 @contextmanager
@@ -627,14 +601,17 @@ def _add_uq_options(p, default_n: int):
     p.add_argument("--ship", default=None,
                    help=_ship_help() + " (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
     p.add_argument("--coefficients", default=None, help=_coefficients_help("nominal coefficient set"))
-    p.add_argument("--manoeuvre", choices=("turning", "zigzag"), default="turning", help="manoeuvre whose indices are studied")
-    p.add_argument("--rudder", type=float, default=35.0, help="turning: rudder angle [deg]")
-    p.add_argument("--until-heading", type=float, default=360.0, help="turning: heading change [deg] to run to")
-    p.add_argument("--angle", type=float, default=20.0, help="zig-zag: rudder angle a [deg]; negative: first rudder to port")
-    p.add_argument("--heading", type=float, default=None, help="zig-zag: heading change b [deg] (default: a)")
-    p.add_argument("--first", choices=("starboard", "port"), default=None,
-                   help="zig-zag: side of the first rudder (default: starboard, or port for a negative --angle)")
-    p.add_argument("--overshoots", type=int, default=3, help="zig-zag: overshoots to complete")
+    from mmg.manoeuvres import registry
+
+    studied = {key: cls for key, cls in registry().items() if cls.options is not None and cls.indices is not None}
+    p.add_argument("--manoeuvre", choices=tuple(studied), default="turning", help="manoeuvre whose indices are studied")
+    options = {}  # the studied manoeuvres' options, each once, with the manoeuvres that take it
+    for key, cls in studied.items():
+        for o in cls.options:
+            options.setdefault(o.name, (o, []))[1].append(key)
+    # a turn studied runs to 360 deg (ManoeuvreModel runs on to 720 deg where its outputs need the steady turn)
+    _add_manoeuvre_options(p, [o for o, _ in options.values()], defaults={"until_heading": 360.0},
+                           helps={name: f"{', '.join(keys)}: {o.help}" for name, (o, keys) in options.items()})
     p.add_argument("--from", dest="from_file", type=Path, default=None,
                    help="coefficients TOML with uncertainty (covariance, ensemble or std), e.g. from mmguq identify")
     p.add_argument("--spread", default=None, help="spread around the nominal: 10%% or 'hull-Y=5%%,rudder=10%%'")
@@ -671,26 +648,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="simulate a standard manoeuvre")
     msub = sim.add_subparsers(dest="manoeuvre", required=True)
-    t = msub.add_parser("turning", help="turning circle (positive rudder: starboard turn)")
-    t.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg], positive to starboard")
-    t.add_argument("--until-heading", type=float, default=720.0,
-                   help="stop at this heading change [deg]; the steady diameter needs about 720")
-    po = msub.add_parser("pullout", help="pull-out: steady turn, then rudder amidships")
-    po.add_argument("--rudder", type=float, default=35.0, help="rudder angle [deg] of the turn")
-    po.add_argument("--until-heading", type=float, default=360.0, help="heading change [deg] at which the rudder returns")
-    po.add_argument("--lengths-after", type=float, default=40.0, help="ship lengths run after the rudder returns")
-    z = msub.add_parser("zigzag", help="zig-zag a/b")
-    z.add_argument("--angle", type=float, default=20.0, help="rudder angle a [deg]; negative: first rudder to port")
-    z.add_argument("--heading", type=float, default=None, help="heading change b [deg] (default: a)")
-    z.add_argument("--first", choices=("starboard", "port"), default=None,
-                   help="side of the first rudder (default: starboard, or port for a negative --angle)")
-    z.add_argument("--overshoots", type=int, default=3, help="overshoots to complete")
-    s = msub.add_parser("spiral", help="direct spiral, rudder stepped down and back up")
-    s.add_argument("--max-rudder", type=float, default=20.0, help="largest rudder angle [deg]")
-    s.add_argument("--hold-lengths", type=float, default=25.0, help="ship lengths each step is held")
-    for p in (t, po, z, s):
-        _add_ship_options(p)
-        p.set_defaults(func=cmd_simulate)
+    from mmg.manoeuvres import registry
+
+    for key, cls in registry().items():
+        if cls.options is not None:
+            p = msub.add_parser(key, help=cls.summary)
+            _add_manoeuvre_options(p, cls.options)
+            _add_ship_options(p)
+            p.set_defaults(func=cmd_simulate)
 
     cap = sub.add_parser("captive", help="captive-test data: the virtual towing tank or the HMRI KVLCC2 tests")
     csub = cap.add_subparsers(dest="source", required=True)

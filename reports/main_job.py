@@ -38,8 +38,7 @@ import mmg
 from mmg.coefficients import PARAMETERS, Coefficients
 from mmg.data_paths import MARIN_RUNS
 from mmg.freerunning import MARIN_LPP_FULL_SCALE
-from mmg.indices import STEADY_RUN_DEG
-from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
+from mmg.manoeuvres import Manoeuvre, build
 from mmg.ship import Ship
 from mmg.virtual_tank import MeasurementModel
 from reports.config import MANOEUVRES, METHOD_NAMES, METHODS
@@ -55,19 +54,22 @@ QUICK_PARAMETERS = ("Y_v", "Y_r", "N_v", "N_r", "a_H", "x_H", "t_R", "l_R", "f_a
 interaction and inflow coefficients (with the Sakamoto et al. set Y'v, a_H, gamma_R)."""
 
 
+MANOEUVRE_OPTIONS = {
+    "turning_35": ("turning", {"rudder": 35.0, "until_heading": 360.0}),
+    "turning_-35": ("turning", {"rudder": -35.0, "until_heading": 360.0}),
+    "zigzag_10": ("zigzag", {"angle": 10.0, "heading": 10.0, "first": "starboard"}),
+    "zigzag_20": ("zigzag", {"angle": 20.0, "heading": 20.0, "first": "starboard"}),
+    "zigzag_20_port": ("zigzag", {"angle": 20.0, "heading": 20.0, "first": "port"}),
+}
+"""The manoeuvre and its command-line options of each key of :data:`MANOEUVRES` (and of the validation runs)."""
+
+
 def manoeuvre(key: str) -> Manoeuvre:
-    """A fresh manoeuvre object for a key of :data:`MANOEUVRES` (or a validation run's)."""
-    if key == "turning_35":
-        return Turning(35.0, until_heading_deg=360.0)
-    if key == "turning_-35":
-        return Turning(-35.0, until_heading_deg=360.0)
-    if key == "zigzag_10":
-        return ZigZag(10.0, 10.0, first="starboard")
-    if key == "zigzag_20":
-        return ZigZag(20.0, 20.0, first="starboard")
-    if key == "zigzag_20_port":
-        return ZigZag(20.0, 20.0, first="port")
-    raise ValueError(f"unknown manoeuvre key {key!r}")
+    """A fresh manoeuvre object for a key of :data:`MANOEUVRE_OPTIONS`."""
+    if key not in MANOEUVRE_OPTIONS:
+        raise ValueError(f"unknown manoeuvre key {key!r} (known: {', '.join(MANOEUVRE_OPTIONS)})")
+    kind, options = MANOEUVRE_OPTIONS[key]
+    return build(kind, **options)
 
 
 @dataclass(frozen=True)
@@ -348,14 +350,11 @@ def _nominal_runs(sources: dict[str, Ship]) -> dict[str, xr.Dataset]:
     names = list(sources)
     first = sources[names[0]]
     batch = Coefficients.concat([full_set(s.coefficients, PARAMETERS) for s in sources.values()])
-    keys = ["turning_35", "turning_-35", "zigzag_10", "zigzag_20", "zigzag_20_port"]
     runs = {}
-    for key in keys:
+    for key in MANOEUVRE_OPTIONS:
+        # a turn on to 720 deg: the steady turn (mmg.ittc) needs the second revolution; figures draw the first
         man = manoeuvre(key)
-        if isinstance(man, Turning):
-            # on to 720 deg: the steady turn (mmg.indices) needs the second revolution; figures draw the first
-            man = replace(man, until_heading_deg=STEADY_RUN_DEG)
-        traj = mmg.simulate(first, batch, man)
+        traj = mmg.simulate(first, batch, man.simulated_for(man.outputs))
         runs[key] = traj.assign_coords(source=("sample", names))
     return runs
 

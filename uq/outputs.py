@@ -2,11 +2,10 @@
 
 :class:`ManoeuvreModel` simulates a batch (:func:`mmg.simulate.simulate`) and extracts
 
-- turning: advance, transfer, tactical and steady turning diameter [Lpp], speed ratio, times
-  to 90 and 180 deg [s] (:func:`mmg.indices.turning_indices`);
-- zig-zag: overshoots 1..K [deg] and their times [s], reversal times 1..K+1 [s], time to check
-  and period [s] (:func:`mmg.indices.zigzag_indices`, flattened to one output per event:
-  ``overshoot_1_deg``, ``overshoot_1_time_s``, ``reversal_1_time_s``, ...);
+- the manoeuvre's ``outputs`` (:class:`mmg.manoeuvres.Manoeuvre`) from its indices, one output per
+  event for indices over an event dimension: a turn's advance, transfer, tactical and steady turning
+  diameter [Lpp], speed ratio, times to 90 and 180 deg [s]; a zig-zag's overshoots 1..K [deg]
+  (``overshoot_1_deg`` ...) and their times [s], reversal times 1..K+1 [s], time to check and period [s];
 - optionally time series on a fixed grid: heading ``psi_deg``, yaw rate ``r_deg_s``, position
   ``x_m``, ``y_m`` (linear interpolation of the saved trajectory).
 
@@ -19,7 +18,7 @@ and indices a run never reached (e.g. no third overshoot) are NaN; ``diverged`` 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 import xarray as xr
@@ -27,18 +26,11 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.dynamics import RigidBody, state_derivatives
 from mmg.forces import mmg_forces
-from mmg.indices import STEADY_RUN_DEG, turning_indices, zigzag_indices
-from mmg.manoeuvres import Manoeuvre, Turning, ZigZag
+from mmg.manoeuvres import TURNING_OUTPUTS, Manoeuvre  # noqa: F401 (TURNING_OUTPUTS: for users)
 from mmg.ship import Ship
 from mmg.simulate import DEFAULT_SAVE_INTERVAL, RK4, simulate
 from mmg.trajectory import earth_velocities
 
-TURNING_OUTPUTS = (
-    "advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp",
-    "speed_ratio", "time_to_90_s", "time_to_180_s",
-)
-STEADY_OUTPUTS = ("steady_turning_diameter_lpp", "speed_ratio")
-"""Turning outputs of the steady turn: computed from a run to :data:`mmg.indices.STEADY_RUN_DEG` whatever the turn's own end."""
 # name: (trajectory variable, factor to the output unit, units, long name)
 SERIES = {
     "psi_deg": ("psi", 180.0 / math.pi, "degree", "heading"),
@@ -46,38 +38,21 @@ SERIES = {
     "x_m": ("x", 1.0, "m", "earth-fixed x position (approach course direction)"),
     "y_m": ("y", 1.0, "m", "earth-fixed y position (to starboard)"),
 }
-SOBOL_SERIES = {"zigzag": ("psi_deg", "r_deg_s"), "turning": ()}
 MONTECARLO_SERIES = ("x_m", "y_m", "psi_deg", "r_deg_s")
 
 
-def zigzag_outputs(overshoots: int = 3) -> tuple[str, ...]:
-    """Output names of a zig-zag with ``overshoots`` complete overshoots."""
-    names = []
-    for k in range(1, overshoots + 1):
-        names += [f"overshoot_{k}_deg", f"overshoot_{k}_time_s"]
-    names += [f"reversal_{k}_time_s" for k in range(1, overshoots + 2)]
-    names += ["time_to_check_s"] + (["period_s"] if overshoots >= 2 else [])
-    return tuple(names)
-
-
 def available_outputs(manoeuvre: Manoeuvre) -> tuple[str, ...]:
-    """Every scalar output a manoeuvre offers."""
-    if isinstance(manoeuvre, Turning) and not manoeuvre.pullout:
-        return TURNING_OUTPUTS
-    if isinstance(manoeuvre, ZigZag):
-        return zigzag_outputs(manoeuvre.overshoots)
-    raise ValueError(
-        f"UQ outputs are defined for a turning circle and a zig-zag, got {type(manoeuvre).__name__}: "
-        "use mmg.manoeuvres.Turning(...) or ZigZag(...)"
-    )
+    """Every scalar output a manoeuvre offers (its ``outputs``)."""
+    if not manoeuvre.outputs:
+        raise ValueError(f"UQ outputs are defined for a manoeuvre with indices, got {type(manoeuvre).__name__}: "
+                         "use mmg.manoeuvres.Turning(...) or ZigZag(...)")
+    return tuple(manoeuvre.outputs)
 
 
 def default_outputs(manoeuvre: Manoeuvre) -> tuple[str, ...]:
-    """The scalar outputs of a manoeuvre; a turn stopped before 360 deg has no steady diameter."""
-    names = available_outputs(manoeuvre)
-    if isinstance(manoeuvre, Turning) and abs(manoeuvre.until_heading_deg) < 360.0:
-        return tuple(n for n in names if n not in ("steady_turning_diameter_lpp", "speed_ratio"))
-    return names
+    """The scalar outputs of a manoeuvre when a study names none (its ``default_outputs()``)."""
+    available_outputs(manoeuvre)
+    return tuple(manoeuvre.default_outputs())
 
 
 @dataclass
@@ -115,21 +90,6 @@ class RunAtLeast(Manoeuvre):
 
     def attrs(self):
         return self.inner.attrs()
-
-
-def _own_turn(traj: xr.Dataset, manoeuvre: Turning) -> xr.Dataset:
-    """The trajectory with each sample cut (NaN) after it first reached its stopping heading."""
-    sign = math.copysign(1.0, manoeuvre.rudder_deg)
-    change = sign * traj["psi"].transpose("sample", "time").values
-    with np.errstate(invalid="ignore"):
-        reached = change >= math.radians(manoeuvre.until_heading_deg)
-    first = np.where(reached.any(axis=1), reached.argmax(axis=1), change.shape[1])
-    after = np.arange(change.shape[1])[None, :] > first[:, None]
-    cut = traj.copy()
-    for name in ("u", "v", "r", "x", "y", "psi", "delta", "n_P"):
-        da = traj[name].transpose("sample", "time")
-        cut[name] = da.copy(data=np.where(after, np.nan, da.values))
-    return cut
 
 
 def yaw_accelerations(traj: xr.Dataset, ship: Ship, coefficients: Coefficients) -> np.ndarray:
@@ -182,23 +142,19 @@ def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndar
     return np.where((time >= t[0]) & (time <= t[-1]), out, np.nan)
 
 
-def _zigzag_columns(idx: xr.Dataset, names: tuple[str, ...]) -> dict[str, tuple[np.ndarray, str, str]]:
-    n = idx.sizes["sample"]
+def _columns(idx: xr.Dataset, names: tuple[str, ...]) -> dict[str, tuple[np.ndarray, str, str]]:
+    """Each output from the indices: a variable over ``sample``, or number k of a variable ``{dim}_{rest}``
+    over ``(sample, dim)`` for ``{dim}_{k}_{rest}`` (``overshoot_2_deg`` from ``overshoot_deg``; NaN where absent)."""
     out = {}
-    tables = {"overshoot_{}_deg": ("overshoot_deg", "overshoot"), "overshoot_{}_time_s": ("overshoot_time_s", "overshoot"),
-              "reversal_{}_time_s": ("reversal_time_s", "reversal")}
     for name in names:
-        parts = name.split("_")
-        if len(parts) >= 3 and parts[1].isdigit():
-            k = int(parts[1])
-            pattern = "_".join(parts[:1] + ["{}"] + parts[2:])
-            source, dim = tables[pattern]
-            da = idx[source]
-            values = da.sel({dim: k}).values if k in da[dim].values else np.full(n, np.nan)
-            out[name] = (values, da.attrs.get("units", ""), f"{da.attrs.get('long_name', source)} (number {k})")
-        else:
+        if name in idx:
             da = idx[name]
             out[name] = (da.values, da.attrs.get("units", ""), da.attrs.get("long_name", name))
+            continue
+        dim, k, rest = name.split("_", 2)
+        da = idx[f"{dim}_{rest}"]
+        values = da.sel({dim: int(k)}).values if int(k) in da[dim].values else np.full(idx.sizes["sample"], np.nan)
+        out[name] = (values, da.attrs.get("units", ""), f"{da.attrs.get('long_name', da.name)} (number {k})")
     return out
 
 
@@ -238,16 +194,8 @@ class ManoeuvreModel:
     def time_grid(self) -> np.ndarray:
         return np.asarray(self.time, dtype=float)
 
-    @property
-    def steady_outputs(self) -> tuple[str, ...]:
-        return tuple(o for o in self.outputs if o in STEADY_OUTPUTS)
-
     def simulate(self, coefficients: Coefficients) -> xr.Dataset:
-        manoeuvre = self.manoeuvre
-        if self.steady_outputs and isinstance(manoeuvre, Turning) and manoeuvre.until_heading_deg < STEADY_RUN_DEG:
-            # the steady turn needs about two revolutions (mmg.indices): the run goes on to 720 deg, the other
-            # indices are taken from it cut at the manoeuvre's own heading (_own_turn)
-            manoeuvre = replace(manoeuvre, until_heading_deg=STEADY_RUN_DEG)
+        manoeuvre = self.manoeuvre.simulated_for(self.outputs)
         if self.series:
             # run two save intervals past the grid, so the last grid time lies between regular
             # saved points whatever the batch (the run's final, off-grid point comes later)
@@ -262,15 +210,7 @@ class ManoeuvreModel:
         traj = self.simulate(coefficients)
         data = {}
         if self.outputs:
-            if isinstance(self.manoeuvre, Turning):
-                idx = turning_indices(_own_turn(traj, self.manoeuvre))
-                if self.steady_outputs and self.manoeuvre.until_heading_deg < STEADY_RUN_DEG:
-                    # each sample cut at its own 720 deg, so that its revolution does not depend on the batch
-                    steady = turning_indices(_own_turn(traj, replace(self.manoeuvre, until_heading_deg=STEADY_RUN_DEG)))
-                    idx = idx.assign({n: steady[n] for n in self.steady_outputs})
-                columns = {n: (idx[n].values, idx[n].attrs.get("units", ""), idx[n].attrs.get("long_name", n)) for n in self.outputs}
-            else:
-                columns = _zigzag_columns(zigzag_indices(traj), self.outputs)
+            columns = _columns(self.manoeuvre.output_indices(traj, self.outputs), self.outputs)
             for name, (values, units, long_name) in columns.items():
                 data[name] = ("sample", np.asarray(values, dtype=float), {"units": units, "long_name": long_name})
         grid = self.time_grid
@@ -291,13 +231,7 @@ class ManoeuvreModel:
         """Attributes for result files: ship, manoeuvre and its parameters."""
         attrs = {"ship": self.ship.name, "coefficient_set": self.ship.coefficient_set, "Lpp": self.ship.particulars.Lpp,
                  "U0": self.ship.particulars.U0}
-        for key, value in self.manoeuvre.attrs().items():
-            attrs[key] = value
-        if isinstance(self.manoeuvre, Turning):
-            attrs["until_heading_deg"] = float(self.manoeuvre.until_heading_deg)
-        if isinstance(self.manoeuvre, ZigZag):
-            attrs["overshoots"] = int(self.manoeuvre.overshoots)
-        return attrs
+        return {**attrs, **self.manoeuvre.attrs()}
 
 
 def time_grid(ship: Ship, manoeuvre: Manoeuvre, n_times: int) -> np.ndarray:

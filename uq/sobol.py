@@ -43,7 +43,7 @@ from mmg.datasets import load_ship
 from mmg.manoeuvres import Manoeuvre
 from mmg.ship import Ship
 from uq.campaign import BOOKKEEPING, Campaign, CampaignOptions, failed_samples, netcdf_attrs
-from uq.outputs import SOBOL_SERIES, manoeuvre_model
+from uq.outputs import manoeuvre_model
 from uq.space import ParameterSpace, check_seed
 
 DEFAULT_MAX_FAILED = 0.01
@@ -397,7 +397,7 @@ def run_sobol(
     ``groups`` (default True): also group indices over :data:`mmg.coefficients.GROUPS`.
     """
     ship = load_ship(ship) if isinstance(ship, str) else ship
-    series = SOBOL_SERIES.get(manoeuvre.name, ()) if series is None else tuple(series)
+    series = manoeuvre.sobol_series if series is None else tuple(series)
     model = manoeuvre_model(ship, manoeuvre, outputs, series, n_times)
     if groups is True and len(set(space.groups())) < 2:
         groups = None
