@@ -63,11 +63,13 @@ def build(key: str, **options) -> "Manoeuvre":
 
 @dataclass(frozen=True)
 class Option:
-    """A manoeuvre's command-line option ``--name`` (underscores as dashes); ``nonzero``: 0 is refused."""
+    """A manoeuvre's command-line option ``--name`` (underscores as dashes), the value of its ``field`` (default:
+    the class builds it in ``from_options``); ``nonzero``: 0 is refused."""
 
     name: str
     default: object
     help: str
+    field: str | None = None
     type: type = float
     choices: tuple | None = None
     nonzero: bool = False
@@ -215,8 +217,10 @@ class Manoeuvre:
 
     @classmethod
     def from_options(cls, **values) -> "Manoeuvre":
-        """The manoeuvre from its command-line option values (:attr:`options`)."""
-        raise ValueError(f"the {cls.key or cls.__name__} manoeuvre takes no command-line options")
+        """The manoeuvre from its command-line option values (:attr:`options`), each its ``field``."""
+        if cls.options is None:
+            raise ValueError(f"the {cls.key or cls.__name__} manoeuvre takes no command-line options")
+        return cls(**{o.field: value for o, value in zip(cls.options, cls._option_values(values).values())})
 
     def default_outputs(self) -> tuple:
         """The outputs a UQ study takes when it names none."""
@@ -263,8 +267,9 @@ class Turning(Manoeuvre):
     max_lengths: float = 60.0
     key = "turning"
     summary = "turning circle (positive rudder: starboard turn)"
-    options = (Option("rudder", 35.0, "rudder angle [deg], positive to starboard", nonzero=True),
-               Option("until_heading", 720.0, "stop at this heading change [deg]; the steady diameter needs about 720"))
+    options = (Option("rudder", 35.0, "rudder angle [deg], positive to starboard", "rudder_deg", nonzero=True),
+               Option("until_heading", 720.0, "stop at this heading change [deg]; the steady diameter needs about 720",
+                      "until_heading_deg"))
     indices = staticmethod(turning_indices)
     outputs = TURNING_OUTPUTS
     # advance, transfer, tactical diameter within 1.4e-4 Lpp of the adaptive solution at this step
@@ -321,11 +326,6 @@ class Turning(Manoeuvre):
         kept = {k: float(attrs[k]) for k in ("until_heading_deg", "pullout_lengths", "max_lengths") if k in attrs}
         return cls(rudder, **kept)
 
-    @classmethod
-    def from_options(cls, **values):
-        o = cls._option_values(values)
-        return cls(o["rudder"], until_heading_deg=o["until_heading"])
-
     def default_outputs(self):
         """A turn stopped before 360 deg has no steady diameter."""
         return tuple(n for n in self.outputs if abs(self.until_heading_deg) >= 360.0 or n not in STEADY_OUTPUTS)
@@ -374,16 +374,11 @@ class PullOut(Turning):
     pullout: bool = True
     key = "pullout"
     summary = "pull-out: steady turn, then rudder amidships"
-    options = (Option("rudder", 35.0, "rudder angle [deg] of the turn", nonzero=True),
-               Option("until_heading", 360.0, "heading change [deg] at which the rudder returns"),
-               Option("lengths_after", 40.0, "ship lengths run after the rudder returns"))
+    options = (Option("rudder", 35.0, "rudder angle [deg] of the turn", "rudder_deg", nonzero=True),
+               Option("until_heading", 360.0, "heading change [deg] at which the rudder returns", "until_heading_deg"),
+               Option("lengths_after", 40.0, "ship lengths run after the rudder returns", "pullout_lengths"))
     indices = None
     outputs = ()
-
-    @classmethod
-    def from_options(cls, **values):
-        o = cls._option_values(values)
-        return pull_out(o["rudder"], o["until_heading"], o["lengths_after"])
 
 
 def pull_out(rudder_deg: float = 35.0, steady_heading_deg: float = 360.0, lengths_after: float = 15.0) -> PullOut:

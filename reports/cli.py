@@ -263,12 +263,13 @@ def cmd_simulate(args) -> int:
                for k in ("rudder_deg", "r_prime")},
             "loop_width_deg": _finite(sp["loop_width_deg"]), "verdict": sp["verdict"]}
     elif args.manoeuvre == "pullout":
-        from mmg.manoeuvres import pull_out
+        from dataclasses import replace
+
         from reports.manoeuvre_plots import pullout_plot_data
 
         # the pull-out's verdict needs both sides: the other side is run too
         side = "starboard" if args.rudder > 0 else "port"
-        other = _simulate_one(ship, args, pull_out(-args.rudder, args.until_heading, args.lengths_after))
+        other = _simulate_one(ship, args, replace(manoeuvre, rudder_deg=-manoeuvre.rudder_deg))
         runs = {side: traj, ("port" if side == "starboard" else "starboard"): other}
         data = pullout_plot_data(runs)
         report["indices"] = {

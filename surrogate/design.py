@@ -36,7 +36,7 @@ import pandas as pd
 from scipy.linalg import qr
 
 from mmg.coefficients import Coefficients
-from mmg.indices import turning_indices, zigzag_indices
+from mmg.indices import indices
 from mmg.manoeuvres import Turning, ZigZag
 from mmg.ship import Ship
 from mmg.simulate import simulate
@@ -103,7 +103,7 @@ def index_values(ship: Ship, coefficients: Coefficients, names) -> dict[str, np.
         by_manoeuvre.setdefault(INDEX_DEFINITIONS[name][0], []).append(name)
     for key, members in by_manoeuvre.items():
         traj = simulate(ship, coefficients, MANOEUVRES[key]())
-        ds = turning_indices(traj) if key.startswith("turning") else zigzag_indices(traj)
+        ds = indices(traj)
         for name in members:
             _, var, k, _ = INDEX_DEFINITIONS[name]
             values = ds[var].values
