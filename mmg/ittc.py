@@ -65,7 +65,7 @@ _REQUIRED = ("u", "v", "r", "x", "y", "psi", "delta")
 # --- interpolation -----------------------------------------------------------------------
 
 
-def _hermite(t0, t1, f0, f1, d0, d1, t):
+def hermite(t0, t1, f0, f1, d0, d1, t):
     """Cubic Hermite interpolant through (t0, f0, d0) and (t1, f1, d1) at t; linear where a slope is not finite."""
     h = t1 - t0
     s = (t - t0) / h
@@ -76,7 +76,7 @@ def _hermite(t0, t1, f0, f1, d0, d1, t):
 
 def _hermite_slope_zeros(h, f0, f1, d0, d1):
     """The two roots s in [0, 1] of the Hermite interpolant's derivative (NaN where none)."""
-    # d/ds of the cubic in _hermite: A s^2 + B s + C
+    # d/ds of the cubic in hermite: A s^2 + B s + C
     a = 6 * (f0 - f1) + 3 * h * (d0 + d1)
     b = 6 * (f1 - f0) - h * (4 * d0 + 2 * d1)
     c = h * d0
@@ -107,7 +107,7 @@ class _Signal:
 
     def _on_interval(self, i: np.ndarray, t: np.ndarray) -> np.ndarray:
         rows = self._rows
-        return _hermite(
+        return hermite(
             self.time[i], self.time[i + 1], self.value[rows, i], self.value[rows, i + 1],
             self.slope[rows, i], self.slope[rows, i + 1], t,
         )
@@ -164,7 +164,7 @@ class _Signal:
             d0, d1 = self.slope[rows, i], self.slope[rows, i + 1]
             for s in _hermite_slope_zeros(h, f0, f1, d0, d1):
                 t = self.time[i] + s * h
-                f = _hermite(self.time[i], self.time[i + 1], f0, f1, d0, d1, t)
+                f = hermite(self.time[i], self.time[i + 1], f0, f1, d0, d1, t)
                 better = ~plateau & np.isfinite(f) & (f > best_f) & (t >= start) & (t <= stop)
                 best_t, best_f = np.where(better, t, best_t), np.where(better, f, best_f)
         return np.where(interior, best_t, np.nan), np.where(interior, best_f, np.nan)

@@ -26,6 +26,7 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.dynamics import RigidBody, state_derivatives
 from mmg.forces import mmg_forces
+from mmg.ittc import hermite
 from mmg.manoeuvres import TURNING_OUTPUTS, Manoeuvre  # noqa: F401 (TURNING_OUTPUTS: for users)
 from mmg.ship import Ship
 from mmg.simulate import DEFAULT_SAVE_INTERVAL, RK4, simulate
@@ -120,25 +121,18 @@ def _rates(traj: xr.Dataset, variable: str, t: np.ndarray, values: np.ndarray) -
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:
     """``SERIES[name]`` of every sample at ``time`` [s], ``(sample, time)``; NaN beyond a run's end.
 
-    Cubic Hermite between saved points, with the rates of :func:`_rates` (so the RK4 step's coarse
-    saving costs the series little: at 0.3 Lpp/U0 the 20/20 heading is within 0.016 deg of a fine
-    solution where a straight line between the points is 0.27 deg off); a straight line where a rate is not finite.
+    Cubic Hermite (:func:`mmg.ittc.hermite`) between saved points, with the rates of :func:`_rates` (so the
+    RK4 step's coarse saving costs the series little: at 0.3 Lpp/U0 the 20/20 heading is within 0.016 deg of a
+    fine solution where a straight line between the points is 0.27 deg off); a straight line where a rate is not finite.
     """
     variable, factor, _, _ = SERIES[name]
     t = np.asarray(traj["time"].values, dtype=float)
     raw = traj[variable].transpose("sample", "time").values
     values = raw * factor
     i = np.clip(np.searchsorted(t, time, side="right") - 1, 0, t.size - 2)
-    h = t[i + 1] - t[i]
-    w = (time - t[i]) / h
-    out = values[:, i] * (1.0 - w) + values[:, i + 1] * w
     with np.errstate(invalid="ignore"):
         rate = _rates(traj, variable, t, raw) * factor
-        d0, d1 = rate[:, i] * h, rate[:, i + 1] * h
-        w2, w3 = w * w, w * w * w
-        cubic = ((2 * w3 - 3 * w2 + 1) * values[:, i] + (w3 - 2 * w2 + w) * d0 + (3 * w2 - 2 * w3) * values[:, i + 1]
-                 + (w3 - w2) * d1)
-    out = np.where(np.isfinite(d0) & np.isfinite(d1), cubic, out)
+        out = hermite(t[i], t[i + 1], values[:, i], values[:, i + 1], rate[:, i], rate[:, i + 1], time)
     return np.where((time >= t[0]) & (time <= t[-1]), out, np.nan)
 
 
