@@ -18,7 +18,7 @@ import pandas as pd
 import xarray as xr
 
 from mmg.indices import indices as manoeuvre_indices
-from mmg.manoeuvres import registry
+from mmg.registry import registry
 
 STANDARD = "IMO MSC.137(76)"
 COLUMNS = ("criterion", "description", "value", "limit", "unit", "passed", "note", "reference")

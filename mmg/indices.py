@@ -10,7 +10,7 @@ from mmg.ittc import (  # noqa: F401 (the names users import from here)
     STEADY_RUN_DEG, STEADY_YAW_RATE_CHANGE, approach_speed, execute_time, own_points, pullout_indices, spiral_indices,
     turning_indices, zigzag_indices,
 )
-from mmg.manoeuvres import registry
+from mmg.registry import registry
 
 
 def indices(traj: xr.Dataset, **options) -> xr.Dataset:

@@ -11,9 +11,10 @@ gives its rate, else on a straight line) and finishes the step from there under 
 
 A manoeuvre owns its identity: its :attr:`~Manoeuvre.key` (``attrs["manoeuvre"]`` of its trajectories), its
 attributes and their round trip (:meth:`~Manoeuvre.attrs`, :meth:`~Manoeuvre.from_attrs`), its command-line
-:attr:`~Manoeuvre.options` (:func:`build`, the one builder from options), its indices and its UQ outputs. A
-class with a key registers itself (:func:`registry`); one in a file of its own is found through the package's
-manoeuvre exports (``mmg._MANOEUVRES``), so adding a manoeuvre is that file, its tests and its export line.
+:attr:`~Manoeuvre.options` (:func:`mmg.registry.build`, the one builder from options), its indices and its UQ outputs. A
+class with a key registers itself when defined; :mod:`mmg.registry`, above every manoeuvre module, imports
+those of the package's manoeuvre exports (``mmg._MANOEUVRES``), so adding a manoeuvre is a file of its own,
+its tests and its export line.
 
 Angles at this interface are degrees (``rudder_deg``), radians inside; positive rudder turns the
 ship to starboard.
@@ -21,13 +22,11 @@ ship to starboard.
 
 from __future__ import annotations
 
-import importlib
 import math
 from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
-import mmg
 from mmg.ittc import STEADY_RUN_DEG, turning_indices, zigzag_indices
 
 SIDES = ("starboard", "port")
@@ -38,27 +37,7 @@ TURNING_OUTPUTS = (
 STEADY_OUTPUTS = ("steady_turning_diameter_lpp", "speed_ratio")
 """Turning outputs of the steady turn: computed from a run to :data:`mmg.ittc.STEADY_RUN_DEG` whatever the turn's end."""
 _REGISTRY: dict[str, type] = {}
-
-
-def registry() -> dict[str, type]:
-    """Every manoeuvre class by key, in the order defined: the modules of the package's manoeuvre exports
-    (``mmg._MANOEUVRES``) are imported first, so that each class has registered itself."""
-    for module in dict.fromkeys(mmg._MANOEUVRES.values()):
-        importlib.import_module(module)
-    return dict(_REGISTRY)
-
-
-def manoeuvre_class(key) -> type:
-    """The manoeuvre class of ``key`` (``attrs["manoeuvre"]``, a ``mmguq simulate`` subcommand)."""
-    classes = registry()
-    if key not in classes:
-        raise ValueError(f"unknown manoeuvre {key!r} (known: {', '.join(classes)})")
-    return classes[key]
-
-
-def build(key: str, **options) -> "Manoeuvre":
-    """The manoeuvre ``key`` from its command-line options (:attr:`Manoeuvre.options`; missing ones: defaults)."""
-    return manoeuvre_class(key).from_options(**options)
+"""The manoeuvre classes defined so far, by key (:func:`mmg.registry.registry` has them all)."""
 
 
 @dataclass(frozen=True)
@@ -197,9 +176,7 @@ class Manoeuvre:
 
     @classmethod
     def from_attrs(cls, attrs) -> "Manoeuvre":
-        """The manoeuvre a trajectory's attributes record (on the base class: of the class they name)."""
-        if cls is Manoeuvre:
-            return manoeuvre_class(attrs.get("manoeuvre")).from_attrs(attrs)
+        """The manoeuvre a trajectory's attributes record (:func:`mmg.registry.from_attrs`: of the class they name)."""
         return cls(**{f.name: attrs[f.name] for f in fields(cls) if f.name in attrs})
 
     @classmethod

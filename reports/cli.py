@@ -170,7 +170,7 @@ def _ship(args):
 
 def _manoeuvre(args):
     """The manoeuvre ``args.manoeuvre`` from its options (:func:`mmg.manoeuvres.build`)."""
-    from mmg.manoeuvres import build, manoeuvre_class
+    from mmg.registry import build, manoeuvre_class
 
     return build(args.manoeuvre, **{o.name: getattr(args, o.name) for o in manoeuvre_class(args.manoeuvre).options})
 
@@ -602,7 +602,7 @@ def _add_uq_options(p, default_n: int):
     p.add_argument("--ship", default=None,
                    help=_ship_help() + " (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
     p.add_argument("--coefficients", default=None, help=_coefficients_help("nominal coefficient set"))
-    from mmg.manoeuvres import registry
+    from mmg.registry import registry
 
     studied = {key: cls for key, cls in registry().items() if cls.options is not None and cls.indices is not None}
     p.add_argument("--manoeuvre", choices=tuple(studied), default="turning", help="manoeuvre whose indices are studied")
@@ -649,7 +649,7 @@ def build_parser() -> argparse.ArgumentParser:
 
     sim = sub.add_parser("simulate", help="simulate a standard manoeuvre")
     msub = sim.add_subparsers(dest="manoeuvre", required=True)
-    from mmg.manoeuvres import registry
+    from mmg.registry import registry
 
     for key, cls in registry().items():
         if cls.options is not None:

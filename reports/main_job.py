@@ -38,7 +38,8 @@ import mmg
 from mmg.coefficients import PARAMETERS, Coefficients
 from mmg.data_paths import MARIN_RUNS
 from mmg.freerunning import MARIN_LPP_FULL_SCALE
-from mmg.manoeuvres import Manoeuvre, build
+from mmg.manoeuvres import Manoeuvre
+from mmg.registry import build
 from mmg.ship import Ship
 from mmg.virtual_tank import MeasurementModel
 from reports.config import MANOEUVRES, METHOD_NAMES, METHODS

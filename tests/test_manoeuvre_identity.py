@@ -6,7 +6,8 @@ import pytest
 import xarray as xr
 
 import mmg
-from mmg.manoeuvres import Manoeuvre, build, manoeuvre_class, registry
+from mmg.manoeuvres import Manoeuvre
+from mmg.registry import build, from_attrs, manoeuvre_class, registry
 from mmg.trajectory import save_netcdf
 from reports.cli import build_parser
 
@@ -25,7 +26,7 @@ def test_saved_trajectory_attrs_give_back_an_equal_manoeuvre(l7, manoeuvre, tmp_
     save_netcdf(mmg.simulate(l7, None, manoeuvre), path)
     with xr.open_dataset(path) as saved:
         assert saved.attrs["manoeuvre"] == manoeuvre.key
-        back = Manoeuvre.from_attrs(saved.attrs)
+        back = from_attrs(saved.attrs)
     assert type(back) is type(manoeuvre) and back == manoeuvre
 
 
