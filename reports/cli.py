@@ -610,9 +610,10 @@ def _add_uq_options(p, default_n: int):
     for key, cls in studied.items():
         for o in cls.options:
             options.setdefault(o.name, (o, []))[1].append(key)
+    helps = {name: f"{', '.join(keys)}: {o.help}" for name, (o, keys) in options.items()}
     # a turn studied runs to 360 deg (ManoeuvreModel runs on to 720 deg where its outputs need the steady turn)
-    _add_manoeuvre_options(p, [o for o, _ in options.values()], defaults={"until_heading": 360.0},
-                           helps={name: f"{', '.join(keys)}: {o.help}" for name, (o, keys) in options.items()})
+    helps["until_heading"] = "turning: heading change [deg] to run to (the steady outputs' runs go on to 720)"
+    _add_manoeuvre_options(p, [o for o, _ in options.values()], defaults={"until_heading": 360.0}, helps=helps)
     p.add_argument("--from", dest="from_file", type=Path, default=None,
                    help="coefficients TOML with uncertainty (covariance, ensemble or std), e.g. from mmguq identify")
     p.add_argument("--spread", default=None, help="spread around the nominal: 10%% or 'hull-Y=5%%,rudder=10%%'")
