@@ -14,7 +14,7 @@ _MANOEUVRES = {
     "ZigZag": "mmg.manoeuvres",
     "Spiral": "mmg.manoeuvres",
 }
-"""The manoeuvre classes (name -> module): :func:`mmg.manoeuvres.registry` imports their modules."""
+"""The manoeuvre classes (name -> module): :func:`mmg.registry.registry` imports their modules."""
 
 _EXPORTS = {
     **_MANOEUVRES,
