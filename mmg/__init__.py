@@ -13,6 +13,7 @@ _MANOEUVRES = {
     "PullOut": "mmg.manoeuvres",
     "ZigZag": "mmg.manoeuvres",
     "Spiral": "mmg.manoeuvres",
+    "Williamson": "mmg.williamson",
 }
 """The manoeuvre classes (name -> module): :func:`mmg.registry.registry` imports their modules."""
 
