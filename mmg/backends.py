@@ -33,29 +33,14 @@ import multiprocessing
 import os
 import threading
 import types
-from collections import namedtuple
 
 import numpy as np
 
-from mmg import dynamics, forces
-from mmg.dynamics import RigidBody, VectorField
+from mmg import forces
+from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms, RigidBody, VectorField, ship_constants
 from mmg.integrate import rk4_step, rk4_step_split
 
 BACKENDS = ("numpy", "numba", "torch")
-
-# The particulars the force model reads, and the per-sample mass terms of mmg.dynamics.RigidBody,
-# in the form the compiled backends take them (p.Lpp, body.det, ... as in the model's source).
-ShipConstants = namedtuple("ShipConstants", ("Lpp", "d", "D_P", "H_R", "A_R", "rho"))
-BodyTerms = namedtuple("BodyTerms", ("m_plus_mx", "m_plus_my", "xGm", "Izz", "det"))
-
-# The functions a compiled backend runs, in dependency order: the force model and the equations
-# of motion, each written once in mmg.forces / mmg.dynamics.
-MODEL_FUNCTIONS = (
-    forces.select, forces.hull_force_coefficients, forces.thrust_coefficient, forces.propeller_wake_factor,
-    forces.advance_ratio, forces.rudder_normal_force, forces.total_force, forces.force_terms,
-    forces.mmg_force_totals, dynamics.rigid_body_accelerations, dynamics.state_derivatives,
-)
-
 
 def numba_available() -> bool:
     try:
@@ -193,11 +178,6 @@ class NumbaStepper:
         out = np.empty(state.shape)  # C order, as the kernel's one compiled signature takes it
         self.kernel(np.ascontiguousarray(state), h1, h2, split, angles, self.n_P, self.ship, self.records, self.body, out)
         return out
-
-
-def ship_constants(p) -> ShipConstants:
-    """The particulars the force model reads, as a named tuple of floats."""
-    return ShipConstants(*(float(getattr(p, f)) for f in ShipConstants._fields))
 
 
 # --- torch -------------------------------------------------------------------------------------

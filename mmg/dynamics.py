@@ -8,12 +8,14 @@ and :func:`state_derivatives` are written once for every backend (:mod:`mmg.back
 
 from __future__ import annotations
 
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import Callable
 
 import numpy as np
 
 from mmg.coefficients import Coefficients
+from mmg import forces
 from mmg.forces import mmg_forces
 from mmg.ship import Particulars
 
@@ -87,3 +89,20 @@ class VectorField:
         u, v, r, _, _, psi = state
         f = self.force_model(u, v, r, delta, n_P, self.particulars, self.columns)
         return np.stack(state_derivatives(u, v, r, psi, f.X, f.Y, f.N, self.body))
+
+
+# What the compiled backends (mmg.backends, mmg.numba_kernels) take: the particulars the force
+# model reads and the per-sample mass terms of RigidBody (p.Lpp, body.det, ... as in the model's
+# source), and the functions they run, in dependency order, each written once in mmg.forces or here.
+ShipConstants = namedtuple("ShipConstants", ("Lpp", "d", "D_P", "H_R", "A_R", "rho"))
+BodyTerms = namedtuple("BodyTerms", ("m_plus_mx", "m_plus_my", "xGm", "Izz", "det"))
+MODEL_FUNCTIONS = (
+    forces.select, forces.hull_force_coefficients, forces.thrust_coefficient, forces.propeller_wake_factor,
+    forces.advance_ratio, forces.rudder_normal_force, forces.total_force, forces.force_terms,
+    forces.mmg_force_totals, rigid_body_accelerations, state_derivatives,
+)
+
+
+def ship_constants(p) -> ShipConstants:
+    """The particulars the force model reads, as a named tuple of floats."""
+    return ShipConstants(*(float(getattr(p, f)) for f in ShipConstants._fields))

@@ -1,9 +1,9 @@
 """The MMG right-hand side and its RK4 step compiled with Numba, one sample per iteration (optional).
 
-Imported by :mod:`mmg.backends` only when Numba is installed. Nothing here restates the model:
+Imported by :mod:`mmg.backends` only when Numba is installed, and importing nothing of it. Nothing here restates the model:
 the force functions of :mod:`mmg.forces` and the equations of motion of :mod:`mmg.dynamics` are
 compiled as they are written (``register_jitable``), with ``c`` a record of one sample's
-coefficients and ``p`` a :class:`mmg.backends.ShipConstants` tuple; :func:`mmg.forces.select`
+coefficients and ``p`` a :class:`mmg.dynamics.ShipConstants` tuple; :func:`mmg.forces.select`
 becomes a branch.
 
 Compiled code is cached on disk. Numba checks a cache only against the file a kernel is defined
@@ -25,8 +25,8 @@ import numba
 import numpy as np
 from numba.extending import overload, register_jitable
 
-from mmg import backends, coefficients, dynamics, forces
-from mmg.backends import MODEL_FUNCTIONS, BodyTerms
+from mmg import coefficients, dynamics, forces
+from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms
 from mmg.coefficients import PARAMETERS
 
 # one sample's coefficients as a record: field order fixed, so one compiled signature serves all sets
@@ -47,7 +47,7 @@ for _fn in MODEL_FUNCTIONS:
 
 
 def _source_hash() -> str:
-    modules = (forces, dynamics, backends, coefficients, inspect.getmodule(_source_hash))
+    modules = (forces, dynamics, coefficients, inspect.getmodule(_source_hash))
     text = "".join(inspect.getsource(m) for m in modules)
     return hashlib.sha256((text + numba.__version__ + np.__version__).encode()).hexdigest()[:16]
 
