@@ -68,12 +68,16 @@ def advance_ratio(u, n_P, one_minus_w, D_P):
     return u * one_minus_w / (n_P * D_P)
 
 
-def rudder_normal_force(u, U, beta, r_prime, delta, one_minus_w, J_P, K_T, p: Particulars, c):
-    """Rudder normal force F_N [N] (Y&Y eqs. 15-23, with the corrections in REFERENCE.md §1).
+def rudder_normal_force(u, U, beta, r_prime, sin_d, cos_d, one_minus_w, J_P, K_T, p: Particulars, c):
+    """Rudder normal force F_N [N] (Y&Y eqs. 15-23, with the corrections in REFERENCE.md §1) at a
+    rudder angle delta given by ``sin_d``, ``cos_d``.
 
     u_R = eps u (1-w_P) sqrt(eta {1 + kappa [sqrt(1 + 8 K_T/(pi J_P^2)) - 1]}^2 + (1 - eta)),
     v_R = U gamma_R beta_R with beta_R = beta - l'_R r' and gamma_R by the sign of beta_R,
     alpha_R = delta - atan(v_R/u_R), F_N = 1/2 rho A_R U_R^2 f_alpha sin(alpha_R).
+    With U_R = sqrt(u_R^2 + v_R^2), sin(alpha_R) = (u_R sin(delta) - v_R cos(delta)) / U_R, the
+    angle-difference identity, exact for U_R > 0 (at U_R = 0 both forms give 0), so
+    F_N = 1/2 rho A_R f_alpha U_R (u_R sin(delta) - v_R cos(delta)): no arctangent, no sine.
     """
     eta = p.D_P / p.H_R
     slipstream = 1.0 + c["kappa"] * (np.sqrt(1.0 + 8.0 * K_T / (np.pi * J_P**2)) - 1.0)
@@ -81,9 +85,8 @@ def rudder_normal_force(u, U, beta, r_prime, delta, one_minus_w, J_P, K_T, p: Pa
     beta_R = beta - c["l_R"] * r_prime
     gamma_R = select(beta_R > 0.0, c["gamma_R_plus"], c["gamma_R_minus"])
     v_R = U * gamma_R * beta_R
-    alpha_R = delta - np.arctan2(v_R, u_R)
-    U_R2 = u_R**2 + v_R**2
-    return 0.5 * p.rho * p.A_R * U_R2 * c["f_alpha"] * np.sin(alpha_R)
+    U_R = np.sqrt(u_R**2 + v_R**2)
+    return 0.5 * p.rho * p.A_R * c["f_alpha"] * U_R * (u_R * sin_d - v_R * cos_d)
 
 
 @dataclass(frozen=True)
@@ -131,9 +134,9 @@ def force_terms(u, v, r, delta, n_P, p, c):
     J_P = advance_ratio(u, n_P, one_minus_w, p.D_P)
     K_T = thrust_coefficient(J_P, c)
     T_P = p.rho * n_P**2 * p.D_P**4 * K_T  # Y&Y eq. 9
-    F_N = rudder_normal_force(u, U, beta, r_prime, delta, one_minus_w, J_P, K_T, p, c)
-
     sin_d, cos_d = np.sin(delta), np.cos(delta)
+    F_N = rudder_normal_force(u, U, beta, r_prime, sin_d, cos_d, one_minus_w, J_P, K_T, p, c)
+
     X_R = -(1.0 - c["t_R"]) * F_N * sin_d  # Y&Y eq. 14
     Y_R = -(1.0 + c["a_H"]) * F_N * cos_d
     N_R = -(c["x_R"] + c["a_H"] * c["x_H"]) * L * F_N * cos_d

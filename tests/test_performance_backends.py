@@ -148,3 +148,32 @@ def test_torch_model_is_the_numpy_model(l7):
     got = model.mmg_force_totals(*(torch.as_tensor(a) for a in (u, v, r, delta, n_P)), backends.ship_constants(p), t)
     for a, b in zip(got, (X, Y, N)):
         np.testing.assert_allclose(a.numpy(), b, rtol=1e-13, atol=0)
+
+
+def test_rudder_force_is_the_textbook_form(l7):
+    """F_N without an arctangent (mmg.forces.rudder_normal_force) is Y&Y eqs. 15-23 as printed,
+    F_N = 1/2 rho A_R U_R^2 f_alpha sin(delta - atan2(v_R, u_R)), at drift, yaw and rudder of
+    either sign, astern surge included, to rounding."""
+    from mmg.forces import force_components
+
+    p, c = l7.particulars, l7.coefficients.repeat(400).columns()
+    rng = np.random.default_rng(3)
+    u = p.U0 * rng.uniform(-0.3, 1.2, 400)
+    v, r = 0.4 * p.U0 * rng.standard_normal(400), 0.5 * p.U0 / p.Lpp * rng.standard_normal(400)
+    delta, n_P = rng.uniform(-0.7, 0.7, 400), np.full(400, 11.0)
+    got = force_components(u, v, r, delta, n_P, p, c)
+    U = np.hypot(u, v)
+    beta, r_prime = np.arctan2(-v, u), r * p.Lpp / U
+    beta_P = beta - c["x_P"] * r_prime
+    w = 1.0 - (1.0 - c["w_P0"]) * (1.0 + (1.0 - np.exp(-c["C1"] * np.abs(beta_P)))
+                                   * (np.where(beta_P > 0, c["C2_plus"], c["C2_minus"]) - 1.0))
+    J = u * (1.0 - w) / (n_P * p.D_P)
+    K_T = c["k0"] + c["k1"] * J + c["k2"] * J**2
+    eta = p.D_P / p.H_R
+    u_R = c["epsilon"] * u * (1.0 - w) * np.sqrt(
+        eta * (1.0 + c["kappa"] * (np.sqrt(1.0 + 8.0 * K_T / (np.pi * J**2)) - 1.0)) ** 2 + 1.0 - eta)
+    beta_R = beta - c["l_R"] * r_prime
+    v_R = U * np.where(beta_R > 0, c["gamma_R_plus"], c["gamma_R_minus"]) * beta_R
+    F_N = 0.5 * p.rho * p.A_R * (u_R**2 + v_R**2) * c["f_alpha"] * np.sin(delta - np.arctan2(v_R, u_R))
+    assert (u_R < 0).any() and (v_R > 0).any() and (v_R < 0).any()
+    np.testing.assert_allclose(got.F_N, F_N, rtol=1e-12, atol=1e-13 * np.abs(F_N).max())
