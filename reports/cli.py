@@ -235,7 +235,13 @@ def _print_table(title: str, rows: list[tuple[str, object]]) -> None:
 def _simulate_one(ship, args, manoeuvre):
     from mmg.simulate import simulate
 
-    traj = simulate(ship, manoeuvre=manoeuvre, n_P=args.rps, rudder_rate_deg_s=args.rudder_rate)
+    # One ship: a run of a few hundred steps is done on numpy's reference path (about 0.05 s) before
+    # Numba has imported and loaded its cached kernel (about 0.5 s); long runs (the spiral) pay for it.
+    p = ship.particulars
+    m = manoeuvre.prepared(p.Lpp, p.U0)
+    short = m.time_limit() < 2000 * m.default_step * p.Lpp / p.U0
+    traj = simulate(ship, manoeuvre=manoeuvre, n_P=args.rps, rudder_rate_deg_s=args.rudder_rate,
+                    backend="numpy" if short else "auto")
     if bool(traj.diverged.values[0]):
         raise UsageError(
             f"the simulation diverged ({traj.diverged_reason.values[0]}) at t = {float(traj.diverged_time.values[0]):.1f} s"
