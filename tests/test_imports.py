@@ -248,12 +248,7 @@ def test_a_made_up_tree_gives_the_cycles_it_was_made_with(tmp_path):
     assert _cycles(edges, "reports") == [] and _upward(edges) == [("mmg.up", "reports.job")]
 
 
-OPEN_ON_MAIN = pytest.mark.xfail(strict=True, reason=(
-    "mmg.backends <-> mmg.numba_kernels, broken on branch issue-14: once it is merged this case passes, and "
-    "strict=True makes that a failure until this mark is deleted"))
-
-
-@pytest.mark.parametrize("package", [pytest.param("mmg", marks=OPEN_ON_MAIN), *LAYERS[1:]])
+@pytest.mark.parametrize("package", LAYERS)
 def test_no_import_cycle_inside_a_package(edges, package):
     cycles = _cycles(edges, package)
     assert not cycles, f"import cycles inside {package}:\n" + "\n".join(_describe(edges, *c) for c in cycles)
