@@ -233,13 +233,13 @@ def _print_table(title: str, rows: list[tuple[str, object]]) -> None:
 
 
 def _simulate_one(ship, args, manoeuvre):
-    from mmg.simulate import simulate
+    from mmg.simulate import Execution, simulate
 
     # one ship: numpy's reference path ends a run of a few hundred steps (0.05 s) before Numba has
     # loaded its kernel (0.5 s); long runs (the spiral) pay for it
     m, p = manoeuvre.prepared(ship.particulars.Lpp, ship.particulars.U0), ship.particulars
     traj = simulate(ship, manoeuvre=manoeuvre, n_P=args.rps, rudder_rate_deg_s=args.rudder_rate,
-                    backend="numpy" if m.time_limit() < 2000 * m.default_step * p.Lpp / p.U0 else "auto")
+                    execution=Execution("numpy" if m.time_limit() < 2000 * m.default_step * p.Lpp / p.U0 else "auto"))
     if bool(traj.diverged.values[0]):
         raise UsageError(
             f"the simulation diverged ({traj.diverged_reason.values[0]}) at t = {float(traj.diverged_time.values[0]):.1f} s"
