@@ -72,10 +72,11 @@ def source_priors(ship, quick: bool, seed: int) -> dict[str, CaptivePrior]:
 def facility_holdout(ship, targets, prior, n_samples: int, seed: int) -> dict:
     """Fit on MARIN's four runs, predict HSVA's nine: a facility the fit never saw (its steering
     procedure unknown, so the MARIN one is used), by the index fit and by the earlier replay fit
-    (heading, yaw rate and speed of the measured-rudder replays, surrogate.calibration)."""
+    (heading, yaw rate and speed of the measured-rudder replays, surrogate.replay_fit)."""
     import pandas as pd
 
-    from surrogate.calibration import calibrate, predict
+    from surrogate.replay_fit import calibrate
+    from surrogate.replay_predict import predict
     from surrogate.index_fit import fit_indices
 
     marin = [t for t in targets if t.facility == "MARIN"]

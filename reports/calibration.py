@@ -39,3 +39,46 @@ def format_index_calibration(report: dict) -> str:
     if report.get("out"):
         lines.append(f"\nwrote {report['out']}")
     return "\n".join(lines)
+
+
+def format_report(report: dict) -> str:
+    """The report of :func:`run_calibration` as Markdown-ish text (tables of estimates and indices)."""
+    cal = report["calibration"]
+    lines = [f"# Calibration of {report['ship']} ({report['prior_set']}) on {', '.join(report['fit_runs'])}", "",
+             "| parameter | prior | estimate | 95 % interval | posterior std / prior std | drift [prior std] |",
+             "|---|---|---|---|---|---|"]
+    for n, row in cal["estimate"].items():
+        lines.append(f"| {n} | {_f(row['prior'], '.4g')} | {_f(row['estimate'], '.4g')} | "
+                     f"[{_f(row['lower'], '.4g')}, {_f(row['upper'], '.4g')}] | "
+                     f"{_f(row['std'] / row['prior_std'], '.2f')} | {_f(row['drift'], '+.2f')} |")
+    lines += ["", f"condition number (data, unit columns) {_f(cal['condition_number'], '.3g')}; regularised Hessian "
+                  f"{_f(cal['condition_number_regularised'], '.3g')}; data information eigenvalues "
+                  + ", ".join(_f(x, ".3g") for x in cal["data_information"])
+              + f"; largest |correlation| {_f(cal['max_abs_correlation'], '.2f')}; converged: {cal['converged']}"]
+    for title, preds in (("Fitted runs", report["fitted"]), ("Predicted runs", report["predicted"])):
+        if not preds:
+            continue
+        lines += ["", f"## {title}", "",
+                  "Closed loop: the standard manoeuvre simulated with its own rudder law (a zig-zag reverses when the "
+                  "simulated heading reaches b). Open-loop replay: the measured rudder history played back, so the "
+                  "reversals come when the measured ship's did; the two disagree wherever the simulated heading drifts "
+                  "from the measured one, and only the closed-loop column compares with the measured index as a "
+                  "prediction would.", "",
+                  "| run | index | measured | captive (closed loop) | calibrated | 95 % band | inside | worse "
+                  "| open-loop replay: captive -> calibrated |",
+                  "|---|---|---|---|---|---|---|---|---|"]
+        for p in preds:
+            for row in p["indices"]:
+                lines.append(f"| {p['run']} | {row['index']} | {_f(row['measured'])} | {_f(row['prior'])} | "
+                             f"{_f(row['calibrated'])} | [{_f(row['lower'])}, {_f(row['upper'])}] | "
+                             f"{'yes' if row['inside'] else 'no'} | {'WORSE' if row['worse'] else ''} | "
+                             f"{_f(row['replay_prior'])} -> {_f(row['replay_calibrated'])} |")
+        lines += ["", "| run | band coverage psi / r / U | replay RMS psi [deg] captive -> calibrated |", "|---|---|---|"]
+        for p in preds:
+            cov = p["band_coverage"]
+            rms = p["replay_rms"]["psi"]
+            lines.append(f"| {p['run']} | {_f(cov['psi'], '.2f')} / {_f(cov['r'], '.2f')} / {_f(cov['U'], '.2f')} | "
+                         f"{_f(rms['prior'], '.2f')} -> {_f(rms['calibrated'], '.2f')} |")
+    if report.get("notes"):
+        lines += ["", "Notes:"] + [f"- {n}" for n in report["notes"]]
+    return "\n".join(lines)

@@ -551,9 +551,9 @@ def cmd_calibrate(args) -> int:
             raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
         print(json.dumps(report, allow_nan=False, default=float) if args.json else format_index_calibration(report))
         return 0
-    from surrogate.calibration import format_report, run_calibration
-
     from mmg.data_paths import data_dir
+    from reports.calibration import format_report
+    from surrogate.calibration import run_calibration
 
     if args.free_running and len(args.free_running) > 1:
         raise UsageError("--method replay reads one --free-running folder")

@@ -42,7 +42,7 @@ import xarray as xr
 from scipy import stats
 
 from mmg.coefficients import Coefficients
-from mmg.indices import turning_indices, zigzag_indices
+from mmg.indices import index_columns, indices
 from mmg.manoeuvres import Turning
 from mmg.procedure import Procedure, measure_procedure
 from mmg.ship import Ship
@@ -85,14 +85,12 @@ class Target:
         return INDEX_KINDS[self.manoeuvre]
 
 
+MEASURED_NAMES = {"turning": ("advance_lpp", "tactical_diameter_lpp"), "zigzag": ("overshoot_1_deg", "overshoot_2_deg")}
+"""The indices of :func:`mmg.indices.indices` behind :data:`INDEX_KINDS`."""
+
+
 def _measured(run: xr.Dataset, manoeuvre: str) -> np.ndarray:
-    if manoeuvre == "turning":
-        ix = turning_indices(run)
-        return np.stack([ix["advance_lpp"].values, ix["tactical_diameter_lpp"].values], axis=1)
-    over = np.asarray(zigzag_indices(run)["overshoot_deg"].values, dtype=float)
-    if over.shape[1] < 2:
-        over = np.concatenate([over, np.full((over.shape[0], 2 - over.shape[1]), np.nan)], axis=1)
-    return over[:, :2]
+    return index_columns(indices(run), MEASURED_NAMES[manoeuvre])
 
 
 def target_of(run: xr.Dataset, name: str | None = None) -> Target:

@@ -15,10 +15,12 @@ import pytest
 import mmg
 from mmg.datasets import read_coefficient_file
 from mmg.manoeuvres import Turning, ZigZag
-from surrogate.calibration import (
-    REPLAY_STEP_LPP_U0, RudderReplay, calibrate, format_report, integrated_autocorrelation, predict, prepare_run, rudder_knots,
-    run_calibration, simulate_prepared, write_calibrated_set,
-)
+from mmg.manoeuvres import REPLAY_STEP_LPP_U0, RudderReplay, rudder_knots
+from reports.calibration import format_report
+from surrogate.calibration import run_calibration, write_calibrated_set
+from surrogate.replay_fit import calibrate, integrated_autocorrelation
+from surrogate.replay_predict import predict
+from surrogate.replay_runs import prepare_run, simulate_prepared
 
 NOISE = {"psi": 0.3, "r": 0.05, "U": 0.005}  # deg, deg/s, m/s
 

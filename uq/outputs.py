@@ -26,6 +26,7 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.dynamics import RigidBody, state_derivatives
 from mmg.forces import mmg_forces
+from mmg.indices import index_column
 from mmg.ittc import hermite
 from mmg.manoeuvres import TURNING_OUTPUTS, Manoeuvre  # noqa: F401 (TURNING_OUTPUTS: for users)
 from mmg.ship import Ship
@@ -137,19 +138,7 @@ def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndar
 
 
 def _columns(idx: xr.Dataset, names: tuple[str, ...]) -> dict[str, tuple[np.ndarray, str, str]]:
-    """Each output from the indices: a variable over ``sample``, or number k of a variable ``{dim}_{rest}``
-    over ``(sample, dim)`` for ``{dim}_{k}_{rest}`` (``overshoot_2_deg`` from ``overshoot_deg``; NaN where absent)."""
-    out = {}
-    for name in names:
-        if name in idx:
-            da = idx[name]
-            out[name] = (da.values, da.attrs.get("units", ""), da.attrs.get("long_name", name))
-            continue
-        dim, k, rest = name.split("_", 2)
-        da = idx[f"{dim}_{rest}"]
-        values = da.sel({dim: int(k)}).values if int(k) in da[dim].values else np.full(idx.sizes["sample"], np.nan)
-        out[name] = (values, da.attrs.get("units", ""), f"{da.attrs.get('long_name', da.name)} (number {k})")
-    return out
+    return {name: index_column(idx, name) for name in names}
 
 
 @dataclass(frozen=True, eq=False)
