@@ -6,7 +6,6 @@ from dataclasses import dataclass
 from typing import Iterable, Mapping
 
 import numpy as np
-import xarray as xr
 
 # The MMG coefficient names (Prime system II, Y&Y 2015 notation without primes).
 HULL = (
@@ -123,17 +122,3 @@ class Coefficients:
             if b.names != names:
                 raise ValueError("cannot concatenate coefficient batches with different names")
         return cls(names, np.concatenate([b.values for b in batches], axis=0))
-
-    def to_xarray(self) -> xr.DataArray:
-        return xr.DataArray(
-            self.values,
-            dims=("sample", "parameter"),
-            coords={"sample": np.arange(self.n_samples), "parameter": list(self.names)},
-            name="coefficients",
-            attrs={"long_name": "MMG coefficients", "units": "1", "system": "prime-II"},
-        )
-
-    @classmethod
-    def from_xarray(cls, da: xr.DataArray) -> "Coefficients":
-        da = da.transpose("sample", "parameter")
-        return cls(tuple(str(p) for p in da["parameter"].values), np.asarray(da.values))

@@ -129,6 +129,12 @@ class Manoeuvre:
     # tests/test_convergence.py to reproduce a tight-tolerance solve_ivp within 1e-3 Lpp (turning
     # indices) and 0.05 deg (zig-zag overshoots) with a margin for coefficient spreads.
     default_step = 0.02
+    # The RK4 step [Lpp/U0] of a measured run's replay (:func:`replay_of`): its knots lie at least one step
+    # apart, so the step must resolve the steering gear's ramps (a 40 deg reversal lasts 2.5 s on the L7
+    # model); the coarse default_step of a turn or a zig-zag (0.4, 0.3: 2.4 s, 1.8 s) does not.
+    replay_step = 0.02
+    main_indices: tuple = ()
+    """The indices a run of the manoeuvre is compared on with measured runs (validation, calibration)."""
 
     def __init_subclass__(cls, **kwargs):
         super().__init_subclass__(**kwargs)
@@ -249,6 +255,8 @@ class Turning(Manoeuvre):
                       "until_heading_deg"))
     indices = staticmethod(turning_indices)
     outputs = TURNING_OUTPUTS
+    main_indices = TURNING_OUTPUTS[:4]
+    replay_step = 0.08
     # advance, transfer, tactical diameter within 1.4e-4 Lpp of the adaptive solution at this step
     # (3.4e-4 over +-10 % coefficient spreads), steady diameter within 6.9e-4 (tests/test_convergence.py)
     default_step = 0.4
@@ -385,6 +393,7 @@ class ZigZag(Manoeuvre):
                Option("overshoots", 3, "overshoots to complete", type=int))
     indices = staticmethod(zigzag_indices)
     sobol_series = ("psi_deg", "r_deg_s")
+    main_indices = ("overshoot_1_deg", "overshoot_2_deg", "overshoot_3_deg")
     # reversals located inside the step: overshoots within 0.008 deg of the adaptive solution at
     # this step, 0.015 deg over +-10 % coefficient spreads (tests/test_convergence.py)
     default_step = 0.3
@@ -499,10 +508,6 @@ class Spiral(Manoeuvre):
 
     def time_limit(self):
         return self.hold_time() * len(self.rudders_deg)
-
-    def step_times(self) -> np.ndarray:
-        """End time [s] of each hold (of a :meth:`prepared` spiral)."""
-        return self.hold_time() * np.arange(1, len(self.rudders_deg) + 1)
 
     def event(self, t, state, rudder):
         return np.full(state.shape[1], t) - self.hold_time() * (rudder.phase + 1)
@@ -650,14 +655,9 @@ class RudderReplay(Manoeuvre):
                 "replay_knots": int(self._t.size)}
 
 
-# The replays' RK4 steps [Lpp/U0]. A measured rudder history is followed through knots at least one
-# step apart, so the step must resolve the steering gear's ramps (a 40 deg reversal lasts 2.5 s on
-# the L7 model); the manoeuvres' coarse defaults (0.4, 0.3: 2.4 s, 1.8 s) do not.
-REPLAY_STEP_LPP_U0 = {"turning": 0.08, "zigzag": 0.02}
-
-
-def _standard_step(run_attrs: dict) -> float:
-    return REPLAY_STEP_LPP_U0["turning" if run_attrs.get("manoeuvre") == "turning" else "zigzag"]
+def replay_step(run_attrs: dict) -> float:
+    """The :attr:`Manoeuvre.replay_step` of the manoeuvre a measured run's attributes name."""
+    return _REGISTRY.get(run_attrs.get("manoeuvre"), Manoeuvre).replay_step
 
 
 def replay_of(run, dt: float, tolerance_deg: float = RUDDER_TOLERANCE_DEG) -> RudderReplay:
@@ -679,5 +679,5 @@ def replay_of(run, dt: float, tolerance_deg: float = RUDDER_TOLERANCE_DEG) -> Ru
     if "execute_time" in run.attrs:
         attrs["execute_time"] = float(run.attrs["execute_time"]) - float(one["time"].values[0])
     attrs["measured_source"] = str(run.attrs.get("source", ""))
-    return RudderReplay(tuple(knots_t), tuple(np.degrees(knots_d)), float(t[-1]), _standard_step(run.attrs), attrs)
+    return RudderReplay(tuple(knots_t), tuple(np.degrees(knots_d)), float(t[-1]), replay_step(run.attrs), attrs)
 

@@ -97,7 +97,7 @@ def reversal_starts(run: xr.Dataset) -> list[tuple[float, float, float, float]]:
 def measure_procedure(run: xr.Dataset, name: str | None = None) -> Procedure:
     """The :class:`Procedure` of a measured zig-zag, from its rudder and heading (module docstring)."""
     label = name or str(run.attrs.get("source", "run"))
-    if run.attrs.get("manoeuvre") != "zigzag":
+    if run.attrs.get("manoeuvre") != ZigZag.key:
         raise ValueError(f"{label}: a steering procedure is measured on zig-zags, not {run.attrs.get('manoeuvre')!r}")
     b = float(run.attrs["heading_angle_deg"])
     rows = reversal_starts(run)

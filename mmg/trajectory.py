@@ -27,8 +27,6 @@ from __future__ import annotations
 import numpy as np
 import xarray as xr
 
-STATE = ("u", "v", "r", "x", "y", "psi")
-
 VARIABLES = {
     "u": ("m s-1", "surge velocity"),
     "v": ("m s-1", "sway velocity at midship"),
@@ -39,9 +37,6 @@ VARIABLES = {
     "delta": ("rad", "rudder angle (positive turns to starboard)"),
     "n_P": ("s-1", "propeller revolutions"),
 }
-
-DIVERGENCE_REASONS = ("", "non-finite", "speed-collapse", "yaw-runaway", "no-self-propulsion")
-
 
 def make_trajectory(
     time: np.ndarray,

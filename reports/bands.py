@@ -31,23 +31,25 @@ MIN_MEMBERS_95 = 40
 member beyond each 2.5 % tail); with fewer, the members themselves and their range are shown."""
 
 
-def _percentile_columns(ds) -> list[str]:
-    return [f"p{float(p):g}" for p in ds["percentile"].values]
+def band_frame(ds, name: str, **labels) -> pd.DataFrame:
+    """A Monte Carlo result's band of series ``name`` over time: the ``labels`` columns, ``time_s``, the
+    percentiles over samples (``p2.5``, ...), ``mean`` and ``variance``."""
+    frame = pd.DataFrame(ds["band"].sel(series=name).transpose("time", "percentile").values,
+                         columns=[f"p{float(p):g}" for p in ds["percentile"].values])
+    frame.insert(0, "time_s", ds["time"].values)
+    for k, (column, value) in enumerate(labels.items()):
+        frame.insert(k, column, value)
+    frame["mean"] = ds["series_mean"].sel(series=name).values
+    frame["variance"] = ds["series_variance"].sel(series=name).values
+    return frame
 
 
 def band_table(results) -> pd.DataFrame:
     """Per method and series, the percentiles over samples at each time (the CSV the figure is drawn from)."""
     frames = []
     for method, ds in results.mc_turning.items():
-        cols = _percentile_columns(ds)
         for series in ds["series"].values:
-            band = ds["band"].sel(series=series).transpose("time", "percentile").values
-            frame = pd.DataFrame(band, columns=cols)
-            frame.insert(0, "time_s", ds["time"].values)
-            frame.insert(0, "series", str(series))
-            frame.insert(0, "method", method)
-            frame["mean"] = ds["series_mean"].sel(series=series).values
-            frame["variance"] = ds["series_variance"].sel(series=series).values
+            frame = band_frame(ds, series, method=method, series=str(series))
             frame["n_valid"] = ds["n_valid_series"].sel(series=series).values
             frames.append(frame)
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()

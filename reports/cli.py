@@ -8,6 +8,7 @@ import math
 import shutil
 import sys
 from contextlib import contextmanager
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -79,28 +80,20 @@ def _check_arguments(args) -> None:
     """Impossible numbers refused before any work, each naming its option and what it must be."""
     from mmg.plausibility import check_positive
 
-    def positive(option, unit):
-        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
-        if value is not None:
-            check_positive(option, value, unit)
+    def value(option):
+        return getattr(args, option.lstrip("-").replace("-", "_"), None)
 
     def at_least(option, low):
-        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
-        if value is not None and not value >= low:
-            raise UsageError(f"{option} must be at least {low}, got {value}")
+        if value(option) is not None and not value(option) >= low:
+            raise UsageError(f"{option} must be at least {low}, got {value(option)}")
 
-    def finite(option):
-        value = getattr(args, option.lstrip("-").replace("-", "_"), None)
-        if value is not None and not math.isfinite(value):
-            raise UsageError(f"{option} must be a finite number, got {value}")
-
-    positive("--rps", "1/s (propeller revolutions)")
-    positive("--rudder-rate", "deg/s")
-    positive("--hold-lengths", "ship lengths")
-    positive("--prior-std", "")
-    positive("--until-heading", "deg")
+    for option, unit in (("--rps", "1/s (propeller revolutions)"), ("--rudder-rate", "deg/s"),
+                         ("--hold-lengths", "ship lengths"), ("--prior-std", ""), ("--until-heading", "deg")):
+        if value(option) is not None:
+            check_positive(option, value(option), unit)
     for option in ("--rudder", "--angle", "--heading", "--max-rudder", "--discrepancy"):
-        finite(option)
+        if value(option) is not None and not math.isfinite(value(option)):
+            raise UsageError(f"{option} must be a finite number, got {value(option)}")
     for option, low in (("--overshoots", 1), ("--chunk-size", 1), ("--workers", 1), ("--seed", 0),
                         ("--samples", 1), ("--n-bootstrap", 2), ("--members", 1)):
         at_least(option, low)
@@ -164,10 +157,6 @@ def _load_ship(args):
         raise
 
 
-def _ship(args):
-    return _load_ship(args)
-
-
 def _manoeuvre(args):
     """The manoeuvre ``args.manoeuvre`` from its options (:func:`mmg.manoeuvres.build`)."""
     from mmg.registry import build, manoeuvre_class
@@ -211,12 +200,6 @@ def indices_summary(traj) -> dict:
     return out
 
 
-def imo_summary(traj) -> dict:
-    from mmg.imo import imo_for_trajectory
-
-    return imo_for_trajectory(traj)
-
-
 def _print_table(title: str, rows: list[tuple[str, object]]) -> None:
     print(title)
     width = max(len(k) for k, _ in rows) if rows else 0
@@ -248,34 +231,30 @@ def _simulate_one(ship, args, manoeuvre):
 
 
 def cmd_simulate(args) -> int:
+    from mmg.manoeuvres import PullOut, Spiral
     from mmg.trajectory import save_netcdf
+    from reports import manoeuvre_plots as plots
 
-    ship = _ship(args)
+    ship = _load_ship(args)
     manoeuvre = _manoeuvre(args)
-    traj = _simulate_one(ship, args, manoeuvre)
+    traj = runs = _simulate_one(ship, args, manoeuvre)
     report = {"ship": ship.name, "coefficients": ship.coefficient_set, "manoeuvre": traj.attrs["manoeuvre"],
               "n_P_rps": float(traj.n_P.values[0, 0]), "rudder_rate_deg_s": float(traj.attrs["rudder_rate_deg_s"])}
     if manoeuvre.indices is not None:
-        report["indices"] = indices_summary(traj)
-        report["imo"] = imo_summary(traj)
-    elif args.manoeuvre == "spiral":
-        from reports.manoeuvre_plots import spiral_plot_data
+        from mmg.imo import imo_for_trajectory
 
-        sp = spiral_plot_data(traj)
+        report["indices"], report["imo"] = indices_summary(traj), imo_for_trajectory(traj)
+    elif isinstance(manoeuvre, Spiral):
+        sp = plots.spiral_plot_data(traj)
         report["indices"] = {
             **{f"{branch}_{k}": [float(v) for v in sp[branch][k]] for branch in ("descending", "ascending")
                for k in ("rudder_deg", "r_prime")},
             "loop_width_deg": _finite(sp["loop_width_deg"]), "verdict": sp["verdict"]}
-    elif args.manoeuvre == "pullout":
-        from dataclasses import replace
-
-        from reports.manoeuvre_plots import pullout_plot_data
-
+    elif isinstance(manoeuvre, PullOut):
         # the pull-out's verdict needs both sides: the other side is run too
-        side = "starboard" if args.rudder > 0 else "port"
         other = _simulate_one(ship, args, replace(manoeuvre, rudder_deg=-manoeuvre.rudder_deg))
-        runs = {side: traj, ("port" if side == "starboard" else "starboard"): other}
-        data = pullout_plot_data(runs)
+        runs = dict(zip(("starboard", "port") if args.rudder > 0 else ("port", "starboard"), (traj, other)))
+        data = plots.pullout_plot_data(runs)
         report["indices"] = {
             **{f"{k}_{s}": _finite(data[s][k]) for s in ("starboard", "port")
                for k in ("residual_r_deg_s", "residual_r_prime")},
@@ -285,16 +264,7 @@ def cmd_simulate(args) -> int:
         if args.out:
             save_netcdf(traj, args.out)
         if args.plot:
-            from reports import manoeuvre_plots as plots
-
-            if args.manoeuvre == "zigzag":
-                plots.plot_zigzag(traj, args.plot)
-            elif args.manoeuvre == "spiral":
-                plots.plot_spiral(traj, args.plot)
-            elif args.manoeuvre == "pullout":
-                plots.plot_pullout(runs, args.plot)
-            else:
-                plots.plot_trajectory(traj, args.plot)
+            plots.FIGURES.get(type(manoeuvre), plots.plot_trajectory)(runs, args.plot)
     except Exception:
         if new:  # the command failed: leave no output of it
             Path(args.out).unlink(missing_ok=True)
@@ -322,11 +292,11 @@ def _emit(report: dict, as_json: bool) -> None:
 
 def cmd_indices(args) -> int:
     from mmg.freerunning import read_run
+    from mmg.imo import imo_for_trajectory
 
     traj = read_run(args.file)
-    report = {"file": str(args.file), "manoeuvre": traj.attrs.get("manoeuvre")}
-    report["indices"] = indices_summary(traj)
-    report["imo"] = imo_summary(traj)
+    report = {"file": str(args.file), "manoeuvre": traj.attrs.get("manoeuvre"), "indices": indices_summary(traj),
+              "imo": imo_for_trajectory(traj)}
     _emit(report, args.json)
     return 0
 
@@ -515,10 +485,6 @@ def cmd_report(args) -> int:
     from reports.main_job import ReportConfig, read_inputs, run_report
 
     config = (ReportConfig.quick if args.quick else ReportConfig.full)(seed=args.seed)
-    if args.workers is not None and args.workers < 1:
-        raise UsageError(f"--workers must be at least 1, got {args.workers}")
-    if args.seed < 0:
-        raise UsageError(f"--seed must be a non-negative integer, got {args.seed}")
     # every input is read and checked before any work (and before the output folder is made)
     inputs = read_inputs(config, args.captive, args.free_running)
     result = run_report(args.out, config, workers=args.workers, scheduler=args.scheduler,

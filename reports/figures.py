@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-
 import numpy as np
 
 from mmg.fileio import atomic_write
@@ -16,9 +15,6 @@ def pyplot():
     import matplotlib.pyplot as plt
 
     return plt
-
-
-_pyplot = pyplot
 
 
 def save_figure(fig, path) -> None:

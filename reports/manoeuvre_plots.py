@@ -19,6 +19,7 @@ import math
 
 import numpy as np
 
+from mmg.manoeuvres import PullOut, Spiral, ZigZag
 from reports.figures import approach_frame, pyplot, save_figure
 
 SPIRAL_STABLE_LOOP_DEG = 0.1
@@ -302,3 +303,7 @@ def plot_trajectory(traj, path, measured=None, max_samples: int = 50) -> None:
     ax2.grid(True, alpha=0.3)
     fig.suptitle(f"{traj.attrs.get('ship', '')} {traj.attrs.get('manoeuvre', '')}")
     save_figure(fig, path)
+
+
+FIGURES = {ZigZag: plot_zigzag, Spiral: plot_spiral, PullOut: plot_pullout}
+"""The ``--plot`` figure of a manoeuvre class (others: :func:`plot_trajectory`); a pull-out's takes both sides' runs."""

@@ -18,6 +18,8 @@ import numpy as np
 import pandas as pd
 
 import mmg
+from mmg.indices import index_column
+from mmg.registry import manoeuvre_class
 from reports.config import METHOD_NAMES, VALIDATION_RUNS
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.holdout import validation_section
@@ -25,10 +27,6 @@ from reports.manoeuvre_plots import clip_to_turn
 from reports.markdown import code, fixed, image, table, write_csv, write_text
 
 NAME = "validation"
-TURN_INDICES = (("advance_lpp", "advance", "Lpp"), ("transfer_lpp", "transfer", "Lpp"),
-                ("tactical_diameter_lpp", "tactical diameter", "Lpp"), ("steady_turning_diameter_lpp", "steady turning diameter", "Lpp"))
-ZIGZAG_INDICES = (("overshoot_1_deg", "first overshoot", "deg"), ("overshoot_2_deg", "second overshoot", "deg"),
-                  ("overshoot_3_deg", "third overshoot", "deg"))
 RUN_TEXT = {"tc_-35": "35 deg turn to starboard", "tc_35": "35 deg turn to port",
             "zz_-20": "20/20 zig-zag, first rudder to starboard", "zz_20": "20/20 zig-zag, first rudder to port"}
 SOURCE_STYLE = {"truth": ("C3", ":"), "lsq": ("C0", "-"), "svm": ("C1", "-"), "ann": ("C2", "-")}
@@ -37,13 +35,9 @@ LIMITS = {"Lpp": 0.1, "deg": 1.0}
 """Published experiment uncertainty (REFERENCE §3): about +-0.1 Lpp on advance and TD, +-1 deg on overshoots."""
 
 
-def index_values(ds, name: str) -> np.ndarray:
-    """An index over ``sample`` by its flat name (``overshoot_2_deg`` from the zig-zag table)."""
-    if name.startswith("overshoot_"):
-        k = int(name.split("_")[1])
-        da = ds["overshoot_deg"]
-        return da.sel(overshoot=k).values if k in da["overshoot"].values else np.full(ds.sizes["sample"], np.nan)
-    return ds[name].values
+def _compared(ds) -> tuple[str, ...]:
+    """The indices compared for a run (its manoeuvre's :attr:`~mmg.manoeuvres.Manoeuvre.main_indices`)."""
+    return manoeuvre_class(ds.attrs["manoeuvre"]).main_indices
 
 
 def measured_indices(results) -> dict[str, pd.Series]:
@@ -54,8 +48,7 @@ def measured_indices(results) -> dict[str, pd.Series]:
         if traj is None:
             continue
         ds = mmg.indices(traj)
-        wanted = TURN_INDICES if traj.attrs["manoeuvre"] == "turning" else ZIGZAG_INDICES
-        out[run] = pd.Series({name: float(index_values(ds, name)[0]) for name, _, _ in wanted})
+        out[run] = pd.Series({name: float(index_column(ds, name)[0][0]) for name in _compared(ds)})
     return out
 
 
@@ -66,11 +59,10 @@ def index_table(results) -> pd.DataFrame:
     intervals = {"tc_-35": results.mc_turning.get("lsq"), "zz_-20": results.mc_zigzag.get(("zigzag_20", "lsq"))}
     for run, key in VALIDATION_RUNS.items():
         sim = results.nominal_indices(key)
-        wanted = TURN_INDICES if key.startswith("turning") else ZIGZAG_INDICES
-        for name, text, unit in wanted:
-            row = {"run": run, "manoeuvre": RUN_TEXT[run], "index": name, "unit": unit,
+        for name in _compared(sim):
+            row = {"run": run, "manoeuvre": RUN_TEXT[run], "index": name, "unit": "Lpp" if name.endswith("_lpp") else "deg",
                    "measured": float(measured[run][name]) if run in measured else np.nan}
-            values = index_values(sim, name)
+            values = index_column(sim, name)[0]
             for source, value in zip(sim["source"].values, values):
                 row[str(source)] = float(value)
                 row[f"{source}_error"] = float(value) - row["measured"]

@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from reports.bands import band_frame
 from reports.config import MANOEUVRES
 from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
@@ -38,18 +39,8 @@ def _quiet_nanmean(values, axis=None):
 def band_table(results) -> pd.DataFrame:
     frames = []
     for (key, space), ds in results.mc_zigzag.items():
-        cols = [f"p{float(p):g}" for p in ds["percentile"].values]
-        for series in ("psi_deg", "r_deg_s"):
-            if series not in ds["series"].values:
-                continue
-            frame = pd.DataFrame(ds["band"].sel(series=series).transpose("time", "percentile").values, columns=cols)
-            frame.insert(0, "time_s", ds["time"].values)
-            frame.insert(0, "series", series)
-            frame.insert(0, "space", space)
-            frame.insert(0, "manoeuvre", key)
-            frame["mean"] = ds["series_mean"].sel(series=series).values
-            frame["variance"] = ds["series_variance"].sel(series=series).values
-            frames.append(frame)
+        frames += [band_frame(ds, series, manoeuvre=key, space=space, series=series)
+                   for series in ("psi_deg", "r_deg_s") if series in ds["series"].values]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 

@@ -85,11 +85,6 @@ def coefficient_file(estimator, data_source: str | None = None) -> coeffile.Coef
         covariance=covariance, ensemble=ensemble, header=header, tables={"identification": identification})
 
 
-def coefficient_document(estimator, data_source: str | None = None) -> str:
-    """The TOML text of a fitted identifier (module docstring)."""
-    return coeffile.dumps(coefficient_file(estimator, data_source))
-
-
 def write_coefficients(estimator, path, data_source: str | None = None) -> Path:
     """Write a fitted identifier's coefficient set (TOML, module docstring) atomically; returns the path."""
     return coeffile.write(path, coefficient_file(estimator, data_source))

@@ -43,13 +43,16 @@ from scipy import stats
 
 from mmg.coefficients import Coefficients
 from mmg.indices import index_columns, indices
-from mmg.manoeuvres import Turning
+from mmg.manoeuvres import ZigZag
 from mmg.procedure import Procedure, measure_procedure
+from mmg.registry import from_attrs
 from mmg.ship import Ship
 from mmg.simulate import simulate
 
-INDEX_KINDS = {"turning": ("advance", "tactical_diameter"), "zigzag": ("os1", "os2")}
-"""The indices fitted and predicted per manoeuvre, by kind."""
+INDEX_KINDS = {"turning": {"advance": "advance_lpp", "tactical_diameter": "tactical_diameter_lpp"},
+               "zigzag": {"os1": "overshoot_1_deg", "os2": "overshoot_2_deg"}}
+"""The indices fitted and predicted per manoeuvre (the runs' ``manoeuvre`` attribute): kind -> the index of
+:func:`mmg.indices.indices`."""
 KIND_UNITS = {"os1": "deg", "os2": "deg", "advance": "Lpp", "tactical_diameter": "Lpp"}
 PUBLISHED_UNCERTAINTY = {"os1": 1.0, "os2": 1.0, "advance": 0.1, "tactical_diameter": 0.1}
 """Published free-running experiment uncertainty (REFERENCE §3): the discrepancy prior's scale."""
@@ -82,15 +85,11 @@ class Target:
 
     @property
     def kinds(self) -> tuple[str, ...]:
-        return INDEX_KINDS[self.manoeuvre]
-
-
-MEASURED_NAMES = {"turning": ("advance_lpp", "tactical_diameter_lpp"), "zigzag": ("overshoot_1_deg", "overshoot_2_deg")}
-"""The indices of :func:`mmg.indices.indices` behind :data:`INDEX_KINDS`."""
+        return tuple(INDEX_KINDS[self.manoeuvre])
 
 
 def _measured(run: xr.Dataset, manoeuvre: str) -> np.ndarray:
-    return index_columns(indices(run), MEASURED_NAMES[manoeuvre])
+    return index_columns(indices(run), tuple(INDEX_KINDS[manoeuvre].values()))
 
 
 def target_of(run: xr.Dataset, name: str | None = None) -> Target:
@@ -107,9 +106,9 @@ def target_of(run: xr.Dataset, name: str | None = None) -> Target:
     if not np.all(np.isfinite(measured)):
         raise ValueError(f"run {label}: its {' and '.join(INDEX_KINDS[kind])} cannot be computed from the run "
                          "(too short, or never reaches the check heading)")
-    procedure = measure_procedure(run, label) if kind == "zigzag" else None
+    procedure = measure_procedure(run, label) if kind == ZigZag.key else None
     return Target(label, str(a.get("facility", "unknown")), kind, float(a.get("rudder_angle_deg", 35.0)),
-                  float(a["heading_angle_deg"]) if kind == "zigzag" else None, str(a.get("first_rudder", "starboard")),
+                  float(a["heading_angle_deg"]) if kind == ZigZag.key else None, str(a.get("first_rudder", "starboard")),
                   U, tuple(float(v) for v in measured), procedure)
 
 
@@ -150,11 +149,11 @@ def simulate_indices(ship: Ship, coefficients: Coefficients, targets: Sequence[T
     columns, flags = [], []
     for t in targets:
         at_speed = ship.with_particulars(U0=t.approach_speed)
-        if t.manoeuvre == "turning":
-            manoeuvre = Turning(t.rudder_deg if t.first == "starboard" else -t.rudder_deg)
-        else:
+        if t.manoeuvre == ZigZag.key:  # steered as its facility steers
             proc = Procedure() if procedures is None else procedures.get(t.facility, procedures.get("*", Procedure()))
             manoeuvre = proc.zigzag(t.rudder_deg, t.heading_deg, first=t.first, overshoots=2)
+        else:
+            manoeuvre = from_attrs({"manoeuvre": t.manoeuvre, "rudder_angle_deg": t.rudder_deg, "first_rudder": t.first})
         traj = simulate(at_speed, coefficients, manoeuvre)
         values = _measured(traj, t.manoeuvre)
         diverged = np.asarray(traj["diverged"].values, dtype=bool)

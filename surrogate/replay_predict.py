@@ -20,14 +20,8 @@ from mmg.simulate import simulate
 from surrogate.replay_fit import CalibrationResult
 from surrogate.replay_runs import CHANNELS, prepare_run, simulate_prepared, simulated_channels
 
-INDEX_NAMES = {
-    "turning": ("advance_lpp", "transfer_lpp", "tactical_diameter_lpp", "steady_turning_diameter_lpp"),
-    "zigzag": ("overshoot_1_deg", "overshoot_2_deg", "overshoot_3_deg"),
-}
-
-
-def _indices_of(traj: xr.Dataset, kind: str) -> dict[str, np.ndarray]:
-    return dict(zip(INDEX_NAMES[kind], index_columns(indices(traj), INDEX_NAMES[kind]).T))
+def _indices_of(traj: xr.Dataset, names) -> dict[str, np.ndarray]:
+    return dict(zip(names, index_columns(indices(traj), names).T))
 
 
 @dataclass
@@ -89,12 +83,13 @@ def predict(ship: Ship, result: CalibrationResult, runs, names=None, n_samples: 
             channels[c] = {"measured": meas, "prior": sim[c][0], "calibrated": sim[c][1], "lower": lo, "upper": hi}
             coverage[c] = float(np.mean((meas >= lo) & (meas <= hi)))
         at_speed = ship.with_particulars(U0=prepared.approach_speed)
-        closed = simulate(at_speed, batch, prepared.standard_manoeuvre())
-        predicted = _indices_of(closed, kind)
-        measured = _indices_of(run, kind)
-        replayed = _indices_of(traj.isel(sample=[0, 1]), kind)
+        standard = prepared.standard_manoeuvre()
+        closed = simulate(at_speed, batch, standard)
+        wanted = standard.main_indices
+        predicted, measured = _indices_of(closed, wanted), _indices_of(run, wanted)
+        replayed = _indices_of(traj.isel(sample=[0, 1]), wanted)
         rows = []
-        for n in INDEX_NAMES[kind]:
+        for n in wanted:
             v = predicted[n]
             m = float(measured[n][0])
             with np.errstate(all="ignore"):

@@ -15,7 +15,7 @@ import pytest
 import mmg
 from mmg.datasets import read_coefficient_file
 from mmg.manoeuvres import Turning, ZigZag
-from mmg.manoeuvres import REPLAY_STEP_LPP_U0, RudderReplay, rudder_knots
+from mmg.manoeuvres import RudderReplay, rudder_knots
 from reports.calibration import format_report
 from surrogate.calibration import run_calibration, write_calibrated_set
 from surrogate.replay_fit import calibrate, integrated_autocorrelation
@@ -30,7 +30,7 @@ def synthetic_run(ship, truth, manoeuvre, hold_s=2.0, noise=NOISE, seed=0):
     ``hold_s``, replayed with the truth, plus seeded noise. Knots lie on the time-step grid so that
     the run's rudder is exactly piecewise linear at its samples."""
     p = ship.particulars
-    step = REPLAY_STEP_LPP_U0[manoeuvre.name]
+    step = manoeuvre.replay_step
     dt = step * (p.Lpp / p.U0)  # as prepare_run computes it, to the last bit
     closed = mmg.simulate(ship, truth, manoeuvre, solver=mmg.RK4(dt), save_interval=dt)
     t, d = closed.time.values, closed.delta.values[0]

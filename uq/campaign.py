@@ -51,7 +51,6 @@ from mmg.trajectory import save_netcdf
 
 FORMAT_VERSION = 1
 DEFAULT_CHUNK_SIZE = 2048
-_CHUNK_GLOB = "chunk-*.nc"
 
 
 class CampaignError(RuntimeError):
