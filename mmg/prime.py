@@ -46,8 +46,3 @@ def scale(quantity: str, system: str, p: Particulars, U: float | None = None) ->
             "force": 0.5 * rho * U**2 * L * depth, "moment": 0.5 * rho * U**2 * L**2 * depth,
         }
     return units[quantity]
-
-
-def convert(value: float, quantity: str, source: str, target: str, p: Particulars, U: float | None = None) -> float:
-    """A non-dimensional value in ``source`` expressed in ``target`` (via the dimensional value)."""
-    return value * scale(quantity, source, p, U) / scale(quantity, target, p, U)

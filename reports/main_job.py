@@ -381,11 +381,11 @@ def _sobol_studies(ship: Ship, box, lsq: Identified, config: ReportConfig, stage
     from uq import run_sobol
 
     sobol, posterior, note, reversed_ = {}, {}, "", {}
+    common = {**common, "max_failed": config.max_failed, "n_times": config.sobol_times}
     for key, text in MANOEUVRES.items():
         runs = config.sobol_n * (box.dimension + 2)
         with stage(f"Sobol {text}: D = {box.dimension}, N = {config.sobol_n} ({runs} runs + the group design)", f"sobol {key}"):
-            sobol[key] = run_sobol(ship, manoeuvre(key), box, config.sobol_n, config.seed,
-                                   max_failed=config.max_failed, n_times=config.sobol_times, **common)
+            sobol[key] = run_sobol(ship, manoeuvre(key), box, config.sobol_n, config.seed, **common)
     for key in config.posterior_manoeuvres:
         with stage(f"Sobol {MANOEUVRES[key]} over the least-squares posterior: N = {config.posterior_sobol_n}",
                    f"sobol posterior {key}"):
@@ -394,12 +394,11 @@ def _sobol_studies(ship: Ship, box, lsq: Identified, config: ReportConfig, stage
                 continue
             try:
                 posterior[key] = run_sobol(ship, manoeuvre(key), lsq.space, config.posterior_sobol_n, config.seed,
-                                           max_failed=config.max_failed, n_times=config.sobol_times, **common)
+                                           **common)
                 # the same posterior with the groups' Cholesky order reversed, for the order effect
                 reversed_space = reordered(lsq.space, group_order(lsq.space)[::-1])
                 reversed_[key] = run_sobol(ship, manoeuvre(key), reversed_space, config.posterior_sobol_n, config.seed,
-                                           max_failed=config.max_failed, n_times=config.sobol_times, series=(),
-                                           **common)
+                                           series=(), **common)
             except (ValueError, RuntimeError) as exc:
                 note = f"the posterior study of the {MANOEUVRES[key]} failed: {exc}"
     return sobol, posterior, note, reversed_
@@ -433,16 +432,6 @@ def _montecarlo_studies(identified: dict[str, Identified], box, config: ReportCo
     return turning, notes, zigzag
 
 
-def _executor(workers: int | None, scheduler):
-    from uq.campaign import Executor
-
-    if scheduler is not None:
-        return Executor("dask", scheduler=scheduler, workers=workers)
-    if workers == 1:
-        return Executor("serial")
-    return Executor("local", workers=workers)
-
-
 def run_report(
     out: str | Path = "report",
     config: ReportConfig | None = None,
@@ -461,6 +450,7 @@ def run_report(
     (1: this process only; default: all cores); ``scheduler``: a Dask scheduler address.
     """
     from uq import CampaignOptions, ParameterSpace
+    from uq.campaign import Executor
 
     config = ReportConfig.full() if config is None else config
     t0 = time.perf_counter()
@@ -482,7 +472,8 @@ def run_report(
     provenance.samples["SVM bootstrap refits"] = str(svm_est.n_bootstrap) + (
         f" (C = {svm_est.C:g}, epsilon = {svm_est.epsilon:g}" + (", chosen by 3-fold cross-validation)" if config.tune_svm else ", fixed)"))
     provenance.samples["ANN ensemble"] = f"{ann_est.n_members} members, hidden {tuple(ann_est.hidden)}, at most {ann_est.max_epochs} epochs"
-    with _executor(workers, scheduler) as ex:
+    # a scheduler makes it a Dask executor; one worker and none: this process
+    with Executor("serial" if workers == 1 and scheduler is None else "local", scheduler, workers) as ex:
         provenance.executor = ex.describe()
         common = dict(options=CampaignOptions(config.chunk_size, ex, workdir=workdir, progress=progress or None))
         sobol, posterior, posterior_note, reversed_ = _sobol_studies(lsq_ship, box, identified["lsq"], config, stage, common)
