@@ -19,7 +19,7 @@ from reports.config import METHOD_NAMES
 from reports.holdout import model_form_lines
 from reports.figures import approach_frame, pyplot, save_figure
 from reports.manoeuvre_plots import clip_to_turn
-from reports.markdown import fixed, image, table, write_csv, write_text
+from reports.markdown import fixed, image, labelled, table, write_csv, write_text
 
 NAME = "bands"
 RUN = "tc_-35"
@@ -37,11 +37,9 @@ def band_frame(ds, name: str, **labels) -> pd.DataFrame:
     frame = pd.DataFrame(ds["band"].sel(series=name).transpose("time", "percentile").values,
                          columns=[f"p{float(p):g}" for p in ds["percentile"].values])
     frame.insert(0, "time_s", ds["time"].values)
-    for k, (column, value) in enumerate(labels.items()):
-        frame.insert(k, column, value)
     frame["mean"] = ds["series_mean"].sel(series=name).values
     frame["variance"] = ds["series_variance"].sel(series=name).values
-    return frame
+    return labelled(frame, **labels)
 
 
 def band_table(results) -> pd.DataFrame:

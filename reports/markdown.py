@@ -99,3 +99,10 @@ def write_csv(frame: pd.DataFrame, path: str | Path, float_format: str = "%.10g"
 def finite(values) -> np.ndarray:
     values = np.asarray(values, dtype=float)
     return values[np.isfinite(values)]
+
+
+def labelled(frame: pd.DataFrame, **labels) -> pd.DataFrame:
+    """``frame`` with a constant column per label in front, in the order given (for the long CSV tables)."""
+    for k, (column, value) in enumerate(labels.items()):
+        frame.insert(k, column, value)
+    return frame

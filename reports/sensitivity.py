@@ -18,7 +18,7 @@ import pandas as pd
 
 from reports.config import MANOEUVRES
 from reports.figures import pyplot, save_figure
-from reports.markdown import code, fixed, image, names, number, table, with_interval, write_csv, write_text
+from reports.markdown import code, fixed, image, labelled, names, number, table, with_interval, write_csv, write_text
 
 NAME = "sensitivity"
 
@@ -122,14 +122,11 @@ def sakamoto_check(sobol: dict, k: int) -> tuple[pd.DataFrame, str, str]:
         varied = set(rank["parameter"])
         for name, members in SAKAMOTO.items():
             present = rank[rank["parameter"].isin(members)]
-            if present.empty:
-                rows.append({"manoeuvre": m, "output": o, "coefficient": name, "via": "", "rank": np.nan, "ST": np.nan,
-                             "ST_conf": np.nan, "in_top_k": False, "k": k, "n_parameters": len(rank)})
-                continue
-            best = present.iloc[0]
-            rows.append({"manoeuvre": m, "output": o, "coefficient": name, "via": best.parameter, "rank": int(best["rank"]),
-                         "ST": best.ST, "ST_conf": best.ST_conf, "in_top_k": bool(best["rank"] <= k), "k": k,
-                         "n_parameters": len(rank)})
+            best = None if present.empty else present.iloc[0]
+            rows.append({"manoeuvre": m, "output": o, "coefficient": name, "via": "" if best is None else best.parameter,
+                         "rank": np.nan if best is None else int(best["rank"]), "ST": np.nan if best is None else best.ST,
+                         "ST_conf": np.nan if best is None else best.ST_conf,
+                         "in_top_k": best is not None and bool(best["rank"] <= k), "k": k, "n_parameters": len(rank)})
         for r in rank.itertuples():
             means.setdefault(r.parameter, []).append(r.ST)
     frame = pd.DataFrame(rows)
@@ -148,12 +145,7 @@ def sakamoto_check(sobol: dict, k: int) -> tuple[pd.DataFrame, str, str]:
     found = {name: position(name) for name in SAKAMOTO}
     in_top = [n for n, f in found.items() if f is not None and f[1] <= k]
     not_varied = [n for n, f in found.items() if f is None]
-    if len(in_top) == len(SAKAMOTO):
-        verdict = "confirmed"
-    elif in_top:
-        verdict = "partly confirmed"
-    else:
-        verdict = "not confirmed"
+    verdict = "confirmed" if len(in_top) == len(SAKAMOTO) else "partly confirmed" if in_top else "not confirmed"
     per_output = frame.groupby("coefficient")["in_top_k"].sum() if not frame.empty else pd.Series(dtype=int)
     parts = []
     for n, f in found.items():
@@ -283,19 +275,12 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     ranking_rows, group_rows = [], []
     for m, ds in sobol.items():
         for o in ds["output"].values:
-            r = ranking(ds, str(o))
-            r.insert(0, "output", str(o))
-            r.insert(0, "manoeuvre", m)
-            r.insert(0, "study", "box")
-            ranking_rows.append(r)
+            ranking_rows.append(labelled(ranking(ds, str(o)), study="box", manoeuvre=m, output=str(o)))
     for study, sob in (("box", sobol), ("lsq-posterior", results.posterior_sobol),
                        ("lsq-posterior-reversed-order", results.posterior_sobol_reversed)):
         for m, ds in sob.items():
             for o in ds["output"].values:
-                g = group_table(ds, str(o))
-                g.insert(0, "output", str(o))
-                g.insert(0, "manoeuvre", m)
-                g.insert(0, "study", study)
+                g = labelled(group_table(ds, str(o)), study=study, manoeuvre=m, output=str(o))
                 g["output_variance"] = float(ds["output_variance"].sel(output=o))
                 group_rows.append(g)
     files.append(write_csv(pd.concat(ranking_rows, ignore_index=True), out / "sensitivity_ranking.csv"))

@@ -48,17 +48,13 @@ class PreparedRun:
         return from_attrs(self.run.attrs)
 
 
-def _speed(run) -> np.ndarray:
-    return np.hypot(run["u"].values, run["v"].values)
-
-
 def _channels(run: xr.Dataset, heading_reference=None) -> dict:
     """heading change [deg] from ``heading_reference`` [rad] (default the first heading), yaw rate [deg/s],
     speed [m/s], over (sample, time)."""
     psi = np.asarray(run["psi"].values, dtype=float)
     ref = psi[:, :1] if heading_reference is None else np.asarray(heading_reference, dtype=float).reshape(-1, 1)
     return {"psi": np.degrees(psi - ref), "r": np.degrees(np.asarray(run["r"].values, dtype=float)),
-            "U": _speed(run)}
+            "U": np.hypot(run["u"].values, run["v"].values)}
 
 
 HEADING_OFFSET_STD_DEG = 0.1

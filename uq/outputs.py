@@ -51,12 +51,6 @@ def available_outputs(manoeuvre: Manoeuvre) -> tuple[str, ...]:
     return tuple(manoeuvre.outputs)
 
 
-def default_outputs(manoeuvre: Manoeuvre) -> tuple[str, ...]:
-    """The scalar outputs of a manoeuvre when a study names none (its ``default_outputs()``)."""
-    available_outputs(manoeuvre)
-    return tuple(manoeuvre.default_outputs())
-
-
 @dataclass
 class RunAtLeast(Manoeuvre):
     """A manoeuvre that does not stop before ``min_time_s`` [s], whatever its own stopping rule says."""
@@ -137,10 +131,6 @@ def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndar
     return np.where((time >= t[0]) & (time <= t[-1]), out, np.nan)
 
 
-def _columns(idx: xr.Dataset, names: tuple[str, ...]) -> dict[str, tuple[np.ndarray, str, str]]:
-    return {name: index_column(idx, name) for name in names}
-
-
 @dataclass(frozen=True, eq=False)
 class ManoeuvreModel:
     """``model(coefficients) -> Dataset`` over ``sample``: the manoeuvre's outputs for each sample.
@@ -173,10 +163,6 @@ class ManoeuvreModel:
         if not self.outputs and not self.series:
             raise ValueError("a manoeuvre model needs at least one output")
 
-    @property
-    def time_grid(self) -> np.ndarray:
-        return np.asarray(self.time, dtype=float)
-
     def simulate(self, coefficients: Coefficients) -> xr.Dataset:
         manoeuvre = self.manoeuvre.simulated_for(self.outputs)
         if self.series:
@@ -193,10 +179,11 @@ class ManoeuvreModel:
         traj = self.simulate(coefficients)
         data = {}
         if self.outputs:
-            columns = _columns(self.manoeuvre.output_indices(traj, self.outputs), self.outputs)
-            for name, (values, units, long_name) in columns.items():
-                data[name] = ("sample", np.asarray(values, dtype=float), {"units": units, "long_name": long_name})
-        grid = self.time_grid
+            idx = self.manoeuvre.output_indices(traj, self.outputs)
+            for name in self.outputs:
+                values, units, long_name = index_column(idx, name)
+                data[name] = ("sample", values, {"units": units, "long_name": long_name})
+        grid = np.asarray(self.time, dtype=float)
         if "r_deg_s" in self.series:
             traj["r_rate"] = (("sample", "time"), yaw_accelerations(traj, self.ship, coefficients))
         for name in self.series:
@@ -239,7 +226,8 @@ def manoeuvre_model(
 ) -> ManoeuvreModel:
     """A :class:`ManoeuvreModel` with default outputs, its series on ``n_times`` points over the
     nominal run (found by simulating the nominal ship once)."""
-    outputs = default_outputs(manoeuvre) if outputs is None else tuple(outputs)
+    available_outputs(manoeuvre)  # a manoeuvre without outputs is refused before its nominal run
+    outputs = tuple(manoeuvre.default_outputs() if outputs is None else outputs)
     series = () if series is None else tuple(series)
     grid = time_grid(ship, manoeuvre, n_times) if series else ()
     return ManoeuvreModel(ship, manoeuvre, outputs, series, tuple(grid), solver, save_interval)
