@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from mmg.indices import index_column
 from reports.config import METHOD_NAMES
 from reports.figures import pyplot, save_figure
 from reports.markdown import code, fixed, image, number, percent, table, write_csv, write_text
@@ -19,12 +20,13 @@ from reports.markdown import code, fixed, image, number, percent, table, write_c
 NAME = "identification"
 COLORS = {"lsq": "C0", "svm": "C1", "ann": "C2"}
 INDICES = (
-    ("turning_35", "advance_lpp", None, "advance [Lpp]"),
-    ("turning_35", "tactical_diameter_lpp", None, "tactical diameter [Lpp]"),
-    ("zigzag_20", "overshoot_deg", 1, "20/20 first overshoot [deg]"),
-    ("zigzag_20", "overshoot_deg", 2, "20/20 second overshoot [deg]"),
-    ("zigzag_10", "overshoot_deg", 1, "10/10 first overshoot [deg]"),
+    ("turning_35", "advance_lpp", "advance [Lpp]"),
+    ("turning_35", "tactical_diameter_lpp", "tactical diameter [Lpp]"),
+    ("zigzag_20", "overshoot_1_deg", "20/20 first overshoot [deg]"),
+    ("zigzag_20", "overshoot_2_deg", "20/20 second overshoot [deg]"),
+    ("zigzag_10", "overshoot_1_deg", "10/10 first overshoot [deg]"),
 )
+"""The indices compared (manoeuvre key, index as :func:`mmg.indices.index_column` names it, label)."""
 SYMLOG_LINEAR_PERCENT = 10.0  # the error axis is linear within +-10 % and logarithmic beyond
 NOT_ESTIMATED = "not estimated"
 
@@ -56,15 +58,11 @@ def coefficient_table(results) -> pd.DataFrame:
 
 def index_values(results) -> pd.DataFrame:
     """Indices simulated with each source's coefficient set (truth first for virtual data)."""
-    cache = {}
-    rows = {}
-    for key, variable, k, text in INDICES:
+    cache, rows = {}, {}
+    for key, name, text in INDICES:
         if key not in cache:
             cache[key] = results.nominal_indices(key)
-        da = cache[key][variable]
-        if k is not None:
-            da = da.sel(overshoot=k) if k in da["overshoot"].values else da.isel(overshoot=0) * np.nan
-        for source, value in zip(da["source"].values, da.values):
+        for source, value in zip(cache[key]["source"].values, index_column(cache[key], name)[0]):
             rows.setdefault(str(source), {})[text] = float(value)
     return pd.DataFrame(rows).T
 
@@ -129,8 +127,7 @@ def index_intervals(results) -> dict[tuple[str, str], tuple[float, float, str]]:
     from reports.bands import MIN_MEMBERS_95
 
     out = {}
-    for key, variable, k, text in INDICES:
-        output = variable if k is None else f"overshoot_{k}_deg"
+    for key, output, text in INDICES:
         runs = ({m: ds for m, ds in results.mc_turning.items()} if key == "turning_35"
                 else {"lsq": results.mc_zigzag[(key, "lsq")]} if (key, "lsq") in results.mc_zigzag else {})
         for method, ds in runs.items():

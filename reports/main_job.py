@@ -197,37 +197,28 @@ def read_inputs(config: ReportConfig, captive=None, free_running=None) -> Inputs
     :class:`mmg.CaptiveDataError` here; a missing free-running folder raises FileNotFoundError."""
     paths, marin_note, where = find_marin(free_running)
     yy = pd.Series(mmg.load_coefficients("yasukawa2015").to_dict())
+    truth = None  # the truth of virtual data, compared with instead of Y&Y
     if captive is None:
-        truth = mmg.load_ship("kvlcc2-l7")
-        frame = mmg.virtual_captive_test(truth, measurement=config.measurement(), seed=config.seed, negative=config.negative)
-        m = config.measurement()
+        truth, m = mmg.load_ship("kvlcc2-l7"), config.measurement()
+        frame = mmg.virtual_captive_test(truth, measurement=m, seed=config.seed, negative=config.negative)
         source = (f"virtual towing tank, truth {truth.name} ({truth.coefficient_set}), the paper's test plan "
                   f"({config.negative} negative angles, {len(frame)} conditions), noise {100 * m.relative:g} % of the value "
                   f"+ {m.absolute:g} (Prime II) per channel, seed {config.seed}"
                   + (f", model-form discrepancy {m.discrepancy:g}" if m.discrepancy else ""))
-        inputs = Inputs(frame, source, True, truth, pd.Series(truth.coefficients.to_dict()), "truth", {}, marin_note)
     else:
-        if str(captive).lower() == "hmri":
-            frame = mmg.read_hmri()
-        else:
-            frame = mmg.read_captive(captive)
+        frame = mmg.read_hmri() if str(captive).lower() == "hmri" else mmg.read_captive(captive)
         declared = str(frame.attrs.get("source", captive))
         match = _VIRTUAL_SOURCE.search(declared)
-        truth = None
         if match:
             try:
                 truth = mmg.load_ship(match["ship"], match["set"])
             except (KeyError, ValueError, FileNotFoundError):
                 truth = None
         source = f"{captive} ({len(frame)} conditions; {declared})"
-        if truth is not None:
-            inputs = Inputs(frame, source, True, truth, pd.Series(truth.coefficients.to_dict()), "truth", {}, marin_note)
-        else:
-            inputs = Inputs(frame, source, False, None, yy, "Y&Y 2015", {}, marin_note)
-    inputs.marin_where = where
-    for run, path in paths.items():
-        inputs.marin[run] = mmg.read_marin(path)
-    return inputs
+    virtual = truth is not None
+    reference = (pd.Series(truth.coefficients.to_dict()), "truth") if virtual else (yy, "Y&Y 2015")
+    marin = {run: mmg.read_marin(path) for run, path in paths.items()}
+    return Inputs(frame, source, virtual, truth, *reference, marin, marin_note, where)
 
 
 # --- results ---------------------------------------------------------------------------------
