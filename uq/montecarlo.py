@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import re
+import warnings
 
 import numpy as np
 import xarray as xr
@@ -101,7 +102,8 @@ def summarize(samples: xr.Dataset, percentiles=PERCENTILES, convergence: bool = 
             x = samples[v].transpose("sample", "time").values.astype(float)
             ok = np.isfinite(x)
             valid.append(ok.sum(axis=0))
-            with np.errstate(invalid="ignore"), _quiet():
+            with np.errstate(invalid="ignore"), warnings.catch_warnings():
+                warnings.simplefilter("ignore", RuntimeWarning)  # all-NaN slices: a time where every sample diverged
                 bands.append(np.nanpercentile(x, percentiles, axis=0))
                 means.append(np.nanmean(x, axis=0))
                 variances.append(np.nanvar(x, axis=0, ddof=1))
@@ -117,20 +119,6 @@ def summarize(samples: xr.Dataset, percentiles=PERCENTILES, convergence: bool = 
             ds["band_width_95"] = (("series", "n_subset"), np.array(widths),
                                    {"long_name": "mean over time of the 95 % band's width, from the first n samples"})
     return ds
-
-
-class _quiet:
-    """Silence numpy's all-NaN-slice warnings (a time where every sample diverged)."""
-
-    def __enter__(self):
-        import warnings
-
-        self._ctx = warnings.catch_warnings()
-        self._ctx.__enter__()
-        warnings.simplefilter("ignore", RuntimeWarning)
-
-    def __exit__(self, *exc):
-        return self._ctx.__exit__(*exc)
 
 
 def _event_spread(samples: xr.Dataset, scalar: list[str]) -> xr.Dataset:

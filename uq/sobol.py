@@ -189,21 +189,15 @@ def analyze(
     second = f"{factor}_2"
 
     def collect(columns):
-        table = {k: [] for k in keys}
-        used, mean, var = [], [], []
         columns = np.stack([np.asarray(y, dtype=float) for y in columns], axis=1)
         # one SALib analysis per column: spread over the workers in a few batches
         n_batches = 1 if executor is None else min(columns.shape[1], 4 * max(1, executor.workers or 1))
         tasks = [(problem, part, step, second_order, num_resamples, conf_level, bseed)
                  for part in np.array_split(columns, n_batches, axis=1)]
         results = [r for batch in (executor.map(_analyze_columns, tasks) if executor else map(_analyze_columns, tasks)) for r in batch]
-        for res, n_used, (m, v) in results:
-            for k in keys:
-                table[k].append(res[k])
-            used.append(n_used)
-            mean.append(m)
-            var.append(v)
-        return {k: np.stack(v) for k, v in table.items()}, np.array(used), np.array(mean), np.array(var)
+        res, used, moments = zip(*results)  # per column: indices, base points used, (mean, variance)
+        mean, var = np.array(moments, dtype=float).T
+        return {k: np.stack([r[k] for r in res]) for k in keys}, np.array(used), mean, var
 
     def attrs(key):
         order = {"S1": "first-order", "ST": "total", "S2": "second-order"}[key[:2]]
