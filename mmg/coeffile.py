@@ -138,10 +138,8 @@ def check_names(names, model: str, where: str) -> None:
         return
     unknown = [n for n in names if n not in known]
     if unknown:
-        hints = []
-        for n in unknown:
-            near = difflib.get_close_matches(n, known, n=3, cutoff=0.5)
-            hints.append(f"{n!r} (did you mean {', '.join(near)}?)" if near else repr(n))
+        near = {n: difflib.get_close_matches(n, known, n=3, cutoff=0.5) for n in unknown}
+        hints = [f"{n!r} (did you mean {', '.join(near[n])}?)" if near[n] else repr(n) for n in unknown]
         label = {"mmg": "an MMG", "abkowitz": "an Abkowitz"}[model]
         raise CoefficientFileError(
             f"{where}: unknown coefficient name{'s' if len(unknown) > 1 else ''} {', '.join(hints)} "

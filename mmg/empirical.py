@@ -165,11 +165,9 @@ def kijima_derivatives(p: Particulars, m_x: float | None = None, trim: float = 0
 def kijima_forces(beta, r, k: dict) -> tuple[np.ndarray, np.ndarray]:
     """Y'_H, N'_H of Kijima's model at drift ``beta`` [rad] and r' (arrays), from :func:`kijima_derivatives`."""
     beta, r = np.asarray(beta, dtype=float), np.asarray(r, dtype=float)
-    out = []
-    for f in ("Y", "N"):
-        out.append(k[f"{f}_b"] * beta + k[f"{f}_r"] * r + k[f"{f}_bb"] * beta * np.abs(beta) + k[f"{f}_rr"] * r * np.abs(r)
-                   + k[f"{f}_bbr"] * beta**2 * r + k[f"{f}_brr"] * beta * r**2)
-    return out[0], out[1]
+    return tuple(k[f"{f}_b"] * beta + k[f"{f}_r"] * r + k[f"{f}_bb"] * beta * np.abs(beta)
+                 + k[f"{f}_rr"] * r * np.abs(r) + k[f"{f}_bbr"] * beta**2 * r + k[f"{f}_brr"] * beta * r**2
+                 for f in ("Y", "N"))
 
 
 def kijima_hull(p: Particulars, m_x: float | None = None, trim: float = 0.0, beta_max_deg: float = 20.0,

@@ -87,10 +87,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     write_plan(d.plan, plan_path)
     fig_path = out / "design_plan.png"
     _figure(design, fig_path)
-    rows = []
-    for n in INDICES:
-        rows.append((LABELS[n], number(d.bands.loc[n, "band"]), number(p.bands.loc[n, "band"]),
-                     "yes" if bool(d.bands.loc[n, "met"]) else "**no**"))
+    rows = [(LABELS[n], number(d.bands.loc[n, "band"]), number(p.bands.loc[n, "band"]),
+             "yes" if bool(d.bands.loc[n, "met"]) else "**no**") for n in INDICES]
     counts = d.plan.test.value_counts()
     headline = (f"{d.n_conditions} conditions buy the 95 % bands the paper's 82 give "
                 f"(tactical diameter {number(d.bands.loc[INDICES[0], 'band'])} against "

@@ -179,7 +179,7 @@ def pullout_plot_data(runs: dict) -> dict:
     then the verdict over both sides."""
     from mmg.indices import pullout_indices
 
-    out, residual_prime, settled = {}, {}, {}
+    out = {}
     for side, traj in runs.items():
         time = np.asarray(traj["time"].values, dtype=float)
         t_back = _release(traj, 0)
@@ -188,15 +188,13 @@ def pullout_plot_data(runs: dict) -> dict:
         span = time[-1] - time[0]
         tail = time >= time[-1] - 0.1 * span
         before = (time >= time[-1] - 0.2 * span) & ~tail
-        idx = pullout_indices(traj).isel(sample=0)
-        rp = float(idx["residual_r_prime"])
-        residual_prime[side] = rp
         change = abs(float(np.mean(r_deg[tail]) - np.mean(r_deg[before])))
-        settled[side] = change <= SETTLED_FRACTION * abs(float(np.mean(r_deg[tail])))
         out[side] = {"time_s": time[keep] - t_back, "r_deg_s": r_deg[keep], "release_time_s": t_back,
-                     "residual_r_prime": rp,
-                     "residual_r_deg_s": float(np.mean(r_deg[tail])), "settled": settled[side]}
-    out["verdict"] = pullout_verdict(residual_prime, settled)
+                     "residual_r_prime": float(pullout_indices(traj).isel(sample=0)["residual_r_prime"]),
+                     "residual_r_deg_s": float(np.mean(r_deg[tail])),
+                     "settled": change <= SETTLED_FRACTION * abs(float(np.mean(r_deg[tail])))}
+    out["verdict"] = pullout_verdict({s: d["residual_r_prime"] for s, d in out.items()},
+                                     {s: d["settled"] for s, d in out.items()})
     return out
 
 

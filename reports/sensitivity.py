@@ -122,11 +122,13 @@ def sakamoto_check(sobol: dict, k: int) -> tuple[pd.DataFrame, str, str]:
         varied = set(rank["parameter"])
         for name, members in SAKAMOTO.items():
             present = rank[rank["parameter"].isin(members)]
-            best = None if present.empty else present.iloc[0]
-            rows.append({"manoeuvre": m, "output": o, "coefficient": name, "via": "" if best is None else best.parameter,
-                         "rank": np.nan if best is None else int(best["rank"]), "ST": np.nan if best is None else best.ST,
-                         "ST_conf": np.nan if best is None else best.ST_conf,
-                         "in_top_k": best is not None and bool(best["rank"] <= k), "k": k, "n_parameters": len(rank)})
+            row = {"manoeuvre": m, "output": o, "coefficient": name, "via": "", "rank": np.nan, "ST": np.nan,
+                   "ST_conf": np.nan, "in_top_k": False, "k": k, "n_parameters": len(rank)}
+            if not present.empty:
+                best = present.iloc[0]
+                row.update(via=best.parameter, rank=int(best["rank"]), ST=best.ST, ST_conf=best.ST_conf,
+                           in_top_k=bool(best["rank"] <= k))
+            rows.append(row)
         for r in rank.itertuples():
             means.setdefault(r.parameter, []).append(r.ST)
     frame = pd.DataFrame(rows)

@@ -60,7 +60,8 @@ def index_table(results) -> pd.DataFrame:
     for run, key in VALIDATION_RUNS.items():
         sim = results.nominal_indices(key)
         for name in _compared(sim):
-            row = {"run": run, "manoeuvre": RUN_TEXT[run], "index": name, "unit": "Lpp" if name.endswith("_lpp") else "deg",
+            unit = "Lpp" if name.endswith("_lpp") else "deg"
+            row = {"run": run, "manoeuvre": RUN_TEXT[run], "index": name, "unit": unit,
                    "measured": float(measured[run][name]) if run in measured else np.nan}
             values = index_column(sim, name)[0]
             for source, value in zip(sim["source"].values, values):
@@ -203,10 +204,8 @@ def write(results, out: Path) -> tuple[list[Path], str]:
                 r = o1.iloc[0]
                 bits.append(f"first 20/20 overshoot {fixed(r[s], 1)} vs {fixed(r.measured, 1)} deg ({r[s + '_error']:+.1f} deg)")
             parts.append(f"{label[s]}: " + ", ".join(bits))
-        within = []
-        for _, r in lsq.iterrows():
-            tol = LIMITS[r.unit]
-            within.append(abs(r["lsq_error"]) <= tol if np.isfinite(r["lsq_error"]) else False)
+        within = [abs(r["lsq_error"]) <= LIMITS[r.unit] if np.isfinite(r["lsq_error"]) else False
+                  for _, r in lsq.iterrows()]
         lines += ["## Summary", "", "; ".join(parts) + ".", "",
                   f"The least-squares set is within the experiment uncertainty on {sum(within)} of {len(within)} measured indices.", ""]
         if "lsq_low_95" in lsq:

@@ -231,8 +231,7 @@ class Identifier(BaseEstimator):
         """Every simulator parameter of the model: the identified values, the prior's for the rest (a batch of
         one). For ``model="abkowitz"``: the terms and m'_x, m'_y, J'_z, for ``force_model=abkowitz_forces``."""
         self._check_fitted()
-        values = self.prior_.to_dict()
-        values.update(self.coefficients_.to_dict())
+        values = {**self.prior_.to_dict(), **self.coefficients_.to_dict()}
         return Coefficients.from_mapping(values, list(self.prior_.index))
 
     def to_ship(self, ship=None):
@@ -247,13 +246,10 @@ class Identifier(BaseEstimator):
         self._check_fitted()
         if self.samples_ is not None and len(self.samples_) > 1:
             q = (1.0 - level) / 2.0
-            lo = self.samples_.quantile(q)
-            hi = self.samples_.quantile(1.0 - q)
+            lo, hi = self.samples_.quantile(q), self.samples_.quantile(1.0 - q)
         else:
-            t = stats.t.ppf(0.5 + level / 2.0, self.dof_.to_numpy())
-            half = t * self.std_.to_numpy()
-            lo = self.coefficients_ - half
-            hi = self.coefficients_ + half
+            half = stats.t.ppf(0.5 + level / 2.0, self.dof_.to_numpy()) * self.std_.to_numpy()
+            lo, hi = self.coefficients_ - half, self.coefficients_ + half
         return pd.DataFrame({"estimate": self.coefficients_, "lower": lo, "upper": hi})
 
     # --- prediction ---------------------------------------------------------------------

@@ -108,8 +108,8 @@ def target_of(run: xr.Dataset, name: str | None = None) -> Target:
                          "(too short, or never reaches the check heading)")
     procedure = measure_procedure(run, label) if kind == ZigZag.key else None
     return Target(label, str(a.get("facility", "unknown")), kind, float(a.get("rudder_angle_deg", 35.0)),
-                  float(a["heading_angle_deg"]) if kind == ZigZag.key else None, str(a.get("first_rudder", "starboard")),
-                  U, tuple(float(v) for v in measured), procedure)
+                  float(a["heading_angle_deg"]) if kind == ZigZag.key else None,
+                  str(a.get("first_rudder", "starboard")), U, tuple(float(v) for v in measured), procedure)
 
 
 def facility_procedures(targets: Sequence[Target]) -> dict[str, Procedure]:
@@ -153,7 +153,8 @@ def simulate_indices(ship: Ship, coefficients: Coefficients, targets: Sequence[T
             proc = Procedure() if procedures is None else procedures.get(t.facility, procedures.get("*", Procedure()))
             manoeuvre = proc.zigzag(t.rudder_deg, t.heading_deg, first=t.first, overshoots=2)
         else:
-            manoeuvre = from_attrs({"manoeuvre": t.manoeuvre, "rudder_angle_deg": t.rudder_deg, "first_rudder": t.first})
+            manoeuvre = from_attrs({"manoeuvre": t.manoeuvre, "rudder_angle_deg": t.rudder_deg,
+                                    "first_rudder": t.first})
         traj = simulate(at_speed, coefficients, manoeuvre)
         values = _measured(traj, t.manoeuvre)
         diverged = np.asarray(traj["diverged"].values, dtype=bool)

@@ -552,10 +552,7 @@ class ParameterSpace:
     def with_values(self, values: np.ndarray) -> Coefficients:
         """A full batch: the base set repeated, with the varied coefficients set to ``values[sample, name]``."""
         values = np.asarray(values, dtype=float)
-        full = np.repeat(self.base.values, values.shape[0], axis=0)
-        for j, name in enumerate(self.names):
-            full[:, self.base.names.index(name)] = values[:, j]
-        return Coefficients(self.base.names, full)
+        return self.base.repeat(values.shape[0]).replace(**{name: values[:, j] for j, name in enumerate(self.names)})
 
     def from_unit(self, u: np.ndarray) -> Coefficients:
         """Unit-cube points -> a full coefficient batch (every simulator parameter; fixed ones at base)."""
