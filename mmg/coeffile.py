@@ -223,9 +223,7 @@ def parse(doc: dict, where: str = "coefficient file") -> CoefficientFile:
         lo = _matrix(lower, (len(names),), f"{where}: [bounds] lower")
         hi = _matrix(upper, (len(names),), f"{where}: [bounds] upper")
         bounds = (names, lo, hi)
-    discrepancy = {}
-    for k, v in doc.get("discrepancy", {}).items():
-        discrepancy[str(k)] = _number(v, f"{where}: [discrepancy] {k}")
+    discrepancy = {str(k): _number(v, f"{where}: [discrepancy] {k}") for k, v in doc.get("discrepancy", {}).items()}
     ship = doc.get("ship")
     if ship is None:
         for section in ("identification", "calibration"):

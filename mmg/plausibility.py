@@ -54,12 +54,9 @@ def merchant_hull_ranges() -> dict[str, tuple[float, float, str]]:
 
 def implausible_coefficients(values: dict[str, float]) -> list[str]:
     """One line per coefficient of ``values`` outside its merchant-hull range (empty when all are inside)."""
-    out = []
-    for name, (low, high, source) in merchant_hull_ranges().items():
-        if name in values and math.isfinite(values[name]) and not (low <= values[name] <= high):
-            out.append(f"coefficient {name} = {values[name]:.4g} is outside the range known for merchant hulls "
-                       f"[{low:g}, {high:g}] ({source})")
-    return out
+    return [f"coefficient {name} = {values[name]:.4g} is outside the range known for merchant hulls "
+            f"[{low:g}, {high:g}] ({source})" for name, (low, high, source) in merchant_hull_ranges().items()
+            if name in values and math.isfinite(values[name]) and not (low <= values[name] <= high)]
 
 
 def check_coefficients(values: dict[str, float], where: str = "coefficients") -> None:

@@ -520,12 +520,9 @@ def write_reports(results: JobResults, out: Path) -> dict[str, tuple[list[Path],
     """The six reports: ``{name: (files, headline)}`` (the design report when the job ran its stage)."""
     from reports import bands, design, identification, sensitivity, validation, zigzag_growth
 
-    written = {}
-    for module in (sensitivity, bands, identification, zigzag_growth, validation, design):
-        if module is design and results.design is None:
-            continue
-        written[module.NAME] = module.write(results, out)
-    return written
+    return {module.NAME: module.write(results, out)
+            for module in (sensitivity, bands, identification, zigzag_growth, validation, design)
+            if module is not design or results.design is not None}
 
 
 def save_results(results: JobResults, folder: Path) -> list[Path]:

@@ -186,10 +186,7 @@ class Identifier(BaseEstimator):
         self.prior_ = pd.Series({n: float(prior.values.get(n, np.nan)) for n in sequence.parameters}, name="prior")
         sources = {n: prior.sources.get(n, f"no prior: a term of the {sequence.model} model")
                    for n in sequence.parameters}
-        by_coef = {}
-        for s in fit.stages:
-            for n in s.regression.coefficients:
-                by_coef[n] = s.regression
+        by_coef = {n: s.regression for s in fit.stages for n in s.regression.coefficients}
         for n in names:
             reg = by_coef[sequence.needs(n)[0]]
             sources[n] = f"identified ({self.method}): {reg.name} regression, {reg.equation}"
