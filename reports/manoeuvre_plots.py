@@ -19,7 +19,7 @@ import math
 
 import numpy as np
 
-from mmg.manoeuvres import PullOut, Spiral, ZigZag
+from mmg.manoeuvres import PullOut, Spiral, Turning, ZigZag
 from reports.figures import approach_frame, pyplot, save_figure
 
 SPIRAL_STABLE_LOOP_DEG = 0.1
@@ -276,7 +276,7 @@ def plot_trajectory(traj, path, measured=None, max_samples: int = 50) -> None:
 
     One turning run is drawn by :func:`plot_turning` (approach frame, a measured run clipped at the end of
     the simulated turn); several samples as they are."""
-    if traj.sizes["sample"] == 1 and traj.attrs.get("manoeuvre") == "turning":
+    if traj.sizes["sample"] == 1 and traj.attrs.get("manoeuvre") == Turning.key:
         plot_turning(traj, path, measured=measured)
         return
     plt = pyplot()
