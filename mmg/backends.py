@@ -138,26 +138,34 @@ def default_threads() -> int:
 
 
 class NumbaStepper:
-    """The compiled step (:mod:`mmg.numba_kernels`): one loop over the samples, without the GIL, so
-    that threads integrating shares of a batch run side by side."""
+    """The compiled step, without the GIL, so that threads integrating shares of a batch run side by side:
+    :func:`mmg.numba_block.rk4_blocks`, the samples in blocks that LLVM vectorises (``form = "block"``, the
+    default), or :func:`mmg.numba_kernels.rk4_batch`, one sample per iteration (``form = "scalar"``)."""
 
     name = "numba"
+    form = "block"
 
     def __init__(self, particulars, coefficients, n_P):
-        from mmg import numba_kernels as kernels
+        from mmg import numba_block, numba_kernels as kernels
 
         columns = coefficients.columns()
         n = coefficients.n_samples
-        self.records = kernels.coefficient_records(columns, n)
         self.body = kernels.body_terms(RigidBody.of(particulars, columns), n)
+        if self.form == "block":
+            self.constants = (numba_block.block_constants(columns, self.body, n),)
+            self.kernel = numba_block.rk4_blocks
+        else:
+            self.constants = (kernels.coefficient_records(columns, n), self.body)
+            self.kernel = kernels.rk4_batch
+        self._args = (particulars, coefficients)
         self.ship = ship_constants(particulars)
         self.n_P = np.ascontiguousarray(n_P, dtype=float)
-        self.kernel = kernels.rk4_batch
 
     def subset(self, rows):
-        part = object.__new__(NumbaStepper)
-        part.records, part.body = self.records[rows], np.ascontiguousarray(self.body[:, rows])
-        part.ship, part.n_P, part.kernel = self.ship, self.n_P[rows], self.kernel
+        p, c = self._args
+        part = NumbaStepper.__new__(NumbaStepper)
+        part.form = self.form
+        NumbaStepper.__init__(part, p, c.select(rows), self.n_P[rows])
         return part
 
     def step(self, t, state, dt, rudder, split_at=None):
@@ -176,7 +184,7 @@ class NumbaStepper:
         for row, s in enumerate(times):
             angles[row] = rudder.angle(s)
         out = np.empty(state.shape)  # C order, as the kernel's one compiled signature takes it
-        self.kernel(np.ascontiguousarray(state), h1, h2, split, angles, self.n_P, self.ship, self.records, self.body, out)
+        self.kernel(np.ascontiguousarray(state), h1, h2, split, angles, self.n_P, self.ship, *self.constants, out)
         return out
 
 

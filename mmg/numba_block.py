@@ -1,0 +1,253 @@
+"""The RK4 step over blocks of samples, structure of arrays, for LLVM to vectorise (optional, Numba).
+
+:func:`rk4_blocks` takes :func:`mmg.numba_kernels.rk4_batch`'s arguments, with the coefficients as
+columns ``(parameter, sample)``. Each block of :data:`BLOCK` samples is copied into one flat buffer
+with fixed row offsets, and each RK4 stage runs as one loop over the block. The model is not
+restated: :data:`mmg.dynamics.MODEL_FUNCTIONS` run as written, copies of their code with ``np``
+rebound (as the torch backend does) to a namespace whose sin, cos, exp and arctan2 are the
+branch-free functions below (pip's llvmlite has no vector math library). ``c["R0"]`` reads the
+block's buffer through :class:`_Row`. These functions are accurate to about an ulp (tests/test_backends.py
+checks them against the C library), so trajectories agree with the scalar kernel to rounding, not bit for bit.
+"""
+
+from __future__ import annotations
+
+import builtins
+import math
+import operator
+import types
+from collections import namedtuple
+from fractions import Fraction
+
+import numba
+import numpy as np
+from llvmlite import ir
+from numba import types as nbtypes
+from numba.extending import intrinsic, overload
+
+from mmg.coefficients import PARAMETERS
+from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms
+from mmg.numba_kernels import _CACHE, _cache_dir, forces
+
+BLOCK = 16  # samples per block (benchmarks/README.md: 8 to 64 measured)
+
+# --- constants, from their definitions -------------------------------------------------------------
+_PI = Fraction("3.14159265358979323846264338327950288419716939937510582097494459230781640628620899863")
+_LN2 = Fraction("0.693147180559945309417232121458176568075500134360255254120680009493393621969694715605")
+
+
+def _parts(x: Fraction, n: int, bits: int) -> tuple:
+    """x as n floats, all but the last exactly ``bits`` significant bits (so k * part is exact for small k)."""
+    out = []
+    for _ in range(n - 1):
+        scale = Fraction(2) ** (bits - math.frexp(float(x))[1])
+        hi = Fraction(math.floor(x * scale)) / scale
+        out.append(float(hi))
+        x -= hi
+    return (*out, float(x))
+
+
+_PIO2_1, _PIO2_2, _PIO2_3 = _parts(_PI / 2, 3, 33)
+_LN2_1, _LN2_2 = _parts(_LN2, 2, 42)
+_PI_HI, _PI_LO = _parts(_PI, 2, 53)
+_PIO2_HI, _PIO2_LO = _parts(_PI / 2, 2, 53)
+_PIO4_HI, _PIO4_LO = _parts(_PI / 4, 2, 53)
+_TWO_OVER_PI, _INV_LN2 = float(2 / _PI), float(1 / _LN2)
+_TAN_PI_8 = math.sqrt(2.0) - 1.0
+_ROUND = 1.5 * 2.0**52  # (x + _ROUND) - _ROUND rounds x to the nearest integer for |x| < 2^51
+# Taylor coefficients: sin (x^3 .. x^17), cos (x^4 .. x^18) on |x| <= pi/4, exp (x^2 .. x^13) on
+# |x| <= ln2/2, atan (x^3 .. x^41) on |x| <= tan(pi/8); each truncation is below 1e-17 relative.
+_S = tuple(float(Fraction((-1) ** n, math.factorial(2 * n + 1))) for n in range(1, 9))
+_C = tuple(float(Fraction((-1) ** n, math.factorial(2 * n))) for n in range(2, 10))
+_E = tuple(float(Fraction(1, math.factorial(n))) for n in range(2, 14))
+_A = tuple(float(Fraction((-1) ** n, 2 * n + 1)) for n in range(1, 21))
+
+inline = numba.njit(inline="always", error_model="numpy")  # inlined into the block loop
+
+
+@inline
+def _horner4(z, a, i, tail):
+    """a[i] + a[i+1] z + a[i+2] z^2 + a[i+3] z^3 + tail z^4 (Horner's scheme, written out for the vectoriser)."""
+    return a[i] + z * (a[i + 1] + z * (a[i + 2] + z * (a[i + 3] + z * tail)))
+
+
+@intrinsic
+def _as_float(typingctx, bits):
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return nbtypes.float64(nbtypes.int64), codegen
+
+
+@inline
+def _sincos(x):
+    """(sin x, cos x): x = k pi/2 + r (Cody-Waite, pi/2 in three parts; good for |x| < 1e6), then the quadrant."""
+    k = (x * _TWO_OVER_PI + _ROUND) - _ROUND
+    r = ((x - k * _PIO2_1) - k * _PIO2_2) - k * _PIO2_3
+    z = r * r
+    s = r + r * z * _horner4(z, _S, 0, _horner4(z, _S, 4, 0.0))
+    half = 0.5 * z
+    w = 1.0 - half
+    c = w + (((1.0 - w) - half) + z * z * _horner4(z, _C, 0, _horner4(z, _C, 4, 0.0)))
+    q = np.int64(k)
+    swap = (q & 1) != 0
+    sin_x = c if swap else s
+    cos_x = s if swap else c
+    sin_x = -sin_x if (q & 2) != 0 else sin_x
+    cos_x = -cos_x if ((q + 1) & 2) != 0 else cos_x
+    return sin_x, cos_x
+
+
+@inline
+def sin(x):
+    return _sincos(x)[0]
+
+
+@inline
+def cos(x):
+    return _sincos(x)[1]
+
+
+@inline
+def exp(x):
+    """e^x = 2^k e^r, |r| <= ln2/2; x clipped to [-708, 709] (below, the result is under 1e-307)."""
+    x = min(max(x, -708.0), 709.0) if x == x else x
+    k = (x * _INV_LN2 + _ROUND) - _ROUND
+    r = (x - k * _LN2_1) - k * _LN2_2
+    e_r = 1.0 + (r + r * r * _horner4(r, _E, 0, _horner4(r, _E, 4, _horner4(r, _E, 8, 0.0))))
+    return e_r * _as_float((np.int64(k) + 1023) << 52)
+
+
+@inline
+def arctan2(y, x):
+    """atan2 in every quadrant from atan(t), t = min/max of |x|, |y| in [0, 1], reduced to |t| <= tan(pi/8)."""
+    ax, ay = abs(x), abs(y)
+    swap = ay > ax
+    small = ax if swap else ay
+    big = ay if swap else ax
+    t = small / big if big > 0.0 else small
+    reduced = t > _TAN_PI_8
+    z = (t - 1.0) / (t + 1.0) if reduced else t
+    z2 = z * z
+    tail = _horner4(z2, _A, 8, _horner4(z2, _A, 12, _horner4(z2, _A, 16, 0.0)))
+    a = z + z * z2 * _horner4(z2, _A, 0, _horner4(z2, _A, 4, tail))
+    a = _PIO4_HI + (a + _PIO4_LO) if reduced else a
+    a = _PIO2_HI + (_PIO2_LO - a) if swap else a
+    a = _PI_HI + (_PI_LO - a) if math.copysign(1.0, x) < 0.0 else a
+    return math.copysign(a, y)
+
+
+_block_np = types.ModuleType("mmg.numba_block.np")
+_block_np.sin, _block_np.cos, _block_np.exp, _block_np.arctan2 = sin, cos, exp, arctan2
+_block_np.sqrt, _block_np.abs, _block_np.pi = inline(lambda x: math.sqrt(x)), inline(lambda x: abs(x)), np.pi
+
+_scope = {"__builtins__": builtins, "__name__": __name__, "np": _block_np}
+for _fn in MODEL_FUNCTIONS:
+    _scope[_fn.__name__] = inline(types.FunctionType(_fn.__code__, _scope, _fn.__name__, _fn.__defaults__))
+_scope["select"] = forces.select  # a branch (mmg.numba_kernels)
+_totals, _derivatives = _scope["mmg_force_totals"], _scope["state_derivatives"]
+
+# --- a block: rows of BLOCK values in flat arrays (fixed offsets, so LLVM sees the loops' dependences) ---------
+_NCOEF = len(PARAMETERS)
+_BODY = _NCOEF  # rows of a block's constants: coefficients, then BodyTerms
+_CONSTANT_ROWS = _BODY + len(BodyTerms._fields)
+_NP, _ANGLES, _H1, _H2 = 0, 1, 6, 7  # rows of a block's per-step inputs
+_STEP_ROWS = 8
+
+_Coefficients = namedtuple("_Coefficients", PARAMETERS)  # c of the model: c["R0"] is the field R0
+
+
+def _coefficients_at(constants, i):
+    """The :class:`_Coefficients` of the block's sample i."""
+
+
+@overload(_coefficients_at, inline="always")
+def _coefficients_at_impl(constants, i):
+    loads = ", ".join(f"constants[{k * BLOCK} + i]" for k in range(_NCOEF))
+    scope = {"_Coefficients": _Coefficients}
+    exec(f"def impl(constants, i):\n    return _Coefficients({loads})", scope)
+    return scope["impl"]
+
+
+@overload(operator.getitem)
+def _coefficient_getitem(row, key):
+    if isinstance(row, nbtypes.BaseNamedTuple) and row.instance_class is _Coefficients \
+            and isinstance(key, nbtypes.StringLiteral):
+        k = PARAMETERS.index(key.literal_value)
+        return lambda row, key: row[k]
+
+
+@numba.njit(error_model="numpy")
+def _stage(y, k_in, k_out, constants, inputs, angle, h, scale, first, p):
+    """k_out = f(y + scale h k_in) over the block; f(y) itself where ``first`` (the scalar step's first stage)."""
+    B = BLOCK
+    for i in range(B):
+        hh = scale * inputs[h * B + i]
+        u = y[i] if first else y[i] + hh * k_in[i]
+        v = y[B + i] if first else y[B + i] + hh * k_in[B + i]
+        r = y[2 * B + i] if first else y[2 * B + i] + hh * k_in[2 * B + i]
+        psi = y[5 * B + i] if first else y[5 * B + i] + hh * k_in[5 * B + i]
+        body = BodyTerms(constants[_BODY * B + i], constants[(_BODY + 1) * B + i], constants[(_BODY + 2) * B + i],
+                         constants[(_BODY + 3) * B + i], constants[(_BODY + 4) * B + i])
+        X, Y, N = _totals(u, v, r, inputs[angle * B + i], inputs[_NP * B + i], p, _coefficients_at(constants, i))
+        k = _derivatives(u, v, r, psi, X, Y, N, body)
+        k_out[i], k_out[B + i], k_out[2 * B + i], k_out[3 * B + i], k_out[4 * B + i], k_out[5 * B + i] = k
+
+
+@numba.njit(error_model="numpy")
+def _step(y, z, k1, k2, k3, k4, constants, inputs, angle, h, p):
+    """One RK4 step of the block y into z: :func:`mmg.numba_kernels.rk4_sample_step`'s stages and sums."""
+    B = BLOCK
+    _stage(y, k1, k1, constants, inputs, angle, h, 0.0, True, p)
+    _stage(y, k1, k2, constants, inputs, angle + 1, h, 0.5, False, p)
+    _stage(y, k2, k3, constants, inputs, angle + 1, h, 0.5, False, p)
+    _stage(y, k3, k4, constants, inputs, angle + 2, h, 1.0, False, p)
+    for q in range(6):
+        for i in range(B):
+            j = q * B + i
+            z[j] = y[j] + inputs[h * B + i] / 6.0 * (k1[j] + 2.0 * (k2[j] + k3[j]) + k4[j])
+
+
+with _cache_dir(_CACHE):
+
+    @numba.njit(cache=_CACHE is not None, nogil=True, error_model="numpy")
+    def rk4_blocks(state, h1, h2, split, angles, n_P, p, constants, out):
+        """:func:`mmg.numba_kernels.rk4_batch` block by block; ``constants`` from :func:`block_constants`."""
+        B = BLOCK
+        n = state.shape[1]
+        y, z1, z2 = np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B)
+        k1, k2, k3, k4 = np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B)
+        inputs = np.zeros(_STEP_ROWS * B)
+        for b in range(constants.shape[0]):
+            b0 = b * B
+            m = min(B, n - b0)
+            any_split = False
+            for i in range(B):
+                j = b0 + min(i, m - 1)  # a short last block repeats its last sample
+                for q in range(6):
+                    y[q * B + i] = state[q, j]
+                for q in range(5):
+                    inputs[(_ANGLES + q) * B + i] = angles[q, j]
+                inputs[_NP * B + i], inputs[_H1 * B + i], inputs[_H2 * B + i] = n_P[j], h1[j], h2[j]
+                any_split = any_split or split[j]
+            c = constants[b]
+            _step(y, z1, k1, k2, k3, k4, c, inputs, _ANGLES, _H1, p)
+            if any_split:
+                _step(z1, z2, k1, k2, k3, k4, c, inputs, _ANGLES + 2, _H2, p)
+            for i in range(m):
+                z = z2 if split[b0 + i] else z1
+                for q in range(6):
+                    out[q, b0 + i] = z[q * B + i]
+
+
+def block_constants(columns: dict, body: np.ndarray, n: int) -> np.ndarray:
+    """``(block, row * BLOCK + sample)``: each block's coefficients (PARAMETERS order) and ``body``
+    (:func:`mmg.numba_kernels.body_terms`) rows; a short last block repeats its last sample (KeyError
+    names a missing coefficient)."""
+    missing = [name for name in PARAMETERS if name not in columns]
+    if missing:
+        raise KeyError(f"coefficient {missing[0]!r} is not in this set (it has: {', '.join(columns)})")
+    rows = [np.broadcast_to(np.asarray(columns[k], dtype=float), (n,)) for k in PARAMETERS] + list(body)
+    blocks = -(-n // BLOCK)
+    padded = np.stack(rows)[:, np.minimum(np.arange(blocks * BLOCK), n - 1)]
+    return np.ascontiguousarray(padded.reshape(_CONSTANT_ROWS, blocks, BLOCK).transpose(1, 0, 2).reshape(blocks, -1))
