@@ -110,12 +110,13 @@ def cos(x):
 
 @inline
 def exp(x):
-    """e^x = 2^k e^r, |r| <= ln2/2; x clipped to [-708, 709] (below, the result is under 1e-307)."""
-    x = min(max(x, -708.0), 709.0) if x == x else x
-    k = (x * _INV_LN2 + _ROUND) - _ROUND
-    r = (x - k * _LN2_1) - k * _LN2_2
+    """e^x = 2^k e^r, |r| <= ln2/2; 0 below x = -708 (where e^x < 3.4e-308)."""
+    xc = min(max(x, -708.0), 710.0) if x == x else x
+    k = (xc * _INV_LN2 + _ROUND) - _ROUND
+    r = (xc - k * _LN2_1) - k * _LN2_2
     e_r = 1.0 + (r + r * r * _horner4(r, _E, 0, _horner4(r, _E, 4, _horner4(r, _E, 8, 0.0))))
-    return e_r * _as_float((np.int64(k) + 1023) << 52)
+    e_x = e_r * _as_float((np.int64(k) + 1022) << 52) * 2.0  # 2^(k-1) * 2: e^710 overflows to inf
+    return 0.0 if x < -708.0 else e_x
 
 
 @inline
@@ -125,7 +126,7 @@ def arctan2(y, x):
     swap = ay > ax
     small = ax if swap else ay
     big = ay if swap else ax
-    t = small / big if big > 0.0 else small
+    t = small / big if big != 0.0 else small  # 0 at the origin; NaN stays NaN
     reduced = t > _TAN_PI_8
     z = (t - 1.0) / (t + 1.0) if reduced else t
     z2 = z * z

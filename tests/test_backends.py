@@ -1,0 +1,101 @@
+"""The vectorised Numba kernel (mmg/numba_block.py) against the C library's functions and the scalar paths."""
+
+import numpy as np
+import pytest
+
+import mmg
+from mmg import backends
+from mmg.manoeuvres import Turning, ZigZag
+from mmg.simulate import Execution, simulate
+
+pytestmark = pytest.mark.skipif(not backends.numba_available(), reason="numba not installed")
+STATE = ("u", "v", "r", "x", "y", "psi", "delta")
+
+
+def _vectorised(fn, n_args):
+    import numba
+
+    if n_args == 1:
+        def loop(x, _, out):
+            for i in range(x.size):
+                out[i] = fn(x[i])
+    else:
+        def loop(y, x, out):
+            for i in range(x.size):
+                out[i] = fn(y[i], x[i])
+    jitted = numba.njit(error_model="numpy")(loop)
+    return lambda *a: (jitted(*a, out := np.empty(a[0].size)), out)[1]
+
+
+def _ulps(ours, libm):
+    return np.max(np.abs(ours - libm) / np.spacing(np.abs(libm)))
+
+
+def test_block_functions_are_the_c_librarys_to_two_ulps():
+    """sin, cos (headings of many turns), exp (the wake's argument) and atan2 (every quadrant) within 2 ulp of libm
+    (which is within 0.5 ulp of the truth; ours measured 1.4, 1.4, 0.9 and 2.3 ulp from 120-bit mpmath)."""
+    from mmg import numba_block as nb
+
+    rng = np.random.default_rng(3)
+    sin, cos = _vectorised(nb.sin, 1), _vectorised(nb.cos, 1)
+    for lo, hi in ((-np.pi, np.pi), (-300.0, 300.0), (-1e5, 1e5)):
+        x = rng.uniform(lo, hi, 50_000)
+        assert _ulps(sin(x, x), np.sin(x)) <= 2 and _ulps(cos(x, x), np.cos(x)) <= 2
+    x = rng.uniform(-40.0, 5.0, 50_000)
+    exp = _vectorised(nb.exp, 1)
+    assert _ulps(exp(x, x), np.exp(x)) <= 1
+    y, x = (rng.standard_normal((2, 50_000)) * 10.0 ** rng.uniform(-4, 2, (2, 50_000)))
+    atan2 = _vectorised(nb.arctan2, 2)
+    assert _ulps(atan2(y, x), np.arctan2(y, x)) <= 2
+    zeros = np.array([0.0, -0.0, 1.0, -1.0, 0.0, -0.0, 0.0])
+    signs = np.array([1.0, 1.0, 0.0, 0.0, -1.0, -1.0, 0.0])
+    np.testing.assert_array_equal(atan2(zeros, signs), np.arctan2(zeros, signs))
+    np.testing.assert_array_equal(np.signbit(atan2(zeros, signs)), np.signbit(np.arctan2(zeros, signs)))
+    assert np.isnan(atan2(np.array([np.nan, 1.0]), np.array([1.0, np.nan]))).all()
+    np.testing.assert_array_equal(exp(np.array([0.0, -np.inf, -800.0, np.inf, 800.0]), None), [1.0, 0.0, 0.0, np.inf, np.inf])
+    x = np.linspace(700.0, 709.7, 1001)
+    assert _ulps(exp(x, None), np.exp(x)) <= 1
+    assert np.isnan(exp(np.array([np.nan]), None)).all()
+
+
+def _perturbed(ship, n, sd=0.05, seed=8):
+    base = ship.coefficients
+    rng = np.random.default_rng(seed)
+    return mmg.Coefficients(base.names, base.repeat(n).values * (1 + sd * rng.standard_normal((n, len(base.names)))))
+
+
+def _run(ship, coef, man, form, monkeypatch, backend="numba"):
+    monkeypatch.setattr(backends.NumbaStepper, "form", form)
+    return simulate(ship, coef, man, execution=Execution(backend, threads=1))
+
+
+@pytest.mark.parametrize("man", [Turning(35.0, until_heading_deg=360), ZigZag(20.0, 20.0),
+                                 ZigZag(10.0, 10.0, first="port")], ids=["turning", "zigzag20", "zigzag10"])
+def test_block_kernel_is_the_scalar_path_within_1e_12(l7, man, monkeypatch):
+    """Per-sample coefficients (5 % spread), reversals located inside steps: every saved state within 1e-12 of its
+    variable's scale, of the one-sample compiled loop and of numpy's reference."""
+    coef = _perturbed(l7, 37)  # two blocks and a short one
+    block = _run(l7, coef, man, "block", monkeypatch)
+    for form, backend in (("scalar", "numba"), ("block", "numpy")):
+        other = _run(l7, coef, man, form, monkeypatch, backend)
+        np.testing.assert_array_equal(block.time.values, other.time.values)
+        np.testing.assert_array_equal(block.finished.values, other.finished.values)
+        for name in STATE:
+            a, b = block[name].values, other[name].values
+            np.testing.assert_array_equal(np.isnan(a), np.isnan(b))
+            scale = np.nanmax(np.abs(b))
+            np.testing.assert_allclose(a, b, rtol=0, atol=1e-12 * scale, err_msg=f"{name} against {form}/{backend}")
+    if isinstance(man, ZigZag):
+        assert (np.abs(np.diff(np.sign(block.delta.values[:, 1:]), axis=1)) > 0).sum(axis=1).min() >= 2
+
+
+def test_block_kernel_sample_alone_is_the_sample_in_a_batch(l7, monkeypatch):
+    """A sample's bits do not depend on its place in a block or on the block's other samples."""
+    coef = _perturbed(l7, 21, seed=5)
+    man = ZigZag(20.0, 20.0)
+    batch = _run(l7, coef, man, "block", monkeypatch)
+    for i in (0, 17, 20):
+        alone = _run(l7, coef.select(np.array([i])), man, "block", monkeypatch)
+        n = alone.sizes["time"]
+        for name in STATE:
+            np.testing.assert_array_equal(alone[name].values[0], batch[name].values[i, :n], err_msg=f"{name} {i}")
