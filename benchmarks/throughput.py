@@ -505,13 +505,20 @@ def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, pr
     out = {"manoeuvre": f"zig-zag {ZIGZAG_DEG:g}/{ZIGZAG_DEG:g}, first rudder to starboard, 3 overshoots",
            "dt_lpp_u0": ZigZag.default_step, "n_steps": n_steps, "samples": n}
     limit = CompiledLimit(ship, dt, 10 * n_steps, zigzag=man) if numba_version() is not None else None
-    times, limit_times, limit_all = [], [], []
+    times, limit_times, limit_all, scalar_times = [], [], [], []
+    from mmg.backends import resolve_backend
+
+    block = resolve_backend(backend) == "numba"
     log(f"mmg-uq: 20/20 zig-zag, {n} samples x {repeats}" + (" (alternating with the compiled limit)" if limit else ""))
     ds = None
     for _ in range(repeats):
         if limit is not None:
             limit_times.append(limit.run(n))
             limit_all.append(limit.run_threads(n, cores))
+        if block:
+            t0 = time.perf_counter()
+            scalar_kernel(lambda: simulate(ship, coef, man, execution=Execution(backend)))
+            scalar_times.append(time.perf_counter() - t0)
         t0 = time.perf_counter()
         ds = simulate(ship, coef, man, execution=Execution(backend))
         times.append(time.perf_counter() - t0)
@@ -535,6 +542,8 @@ def zigzag_benchmark(ship, coef, backend: str, repeats: int, log, cores: int, pr
                       "time, the same ramp-corner split and in-step reversal; per core x cores"}
         out["fraction_of_limit"] = out["per_s"] / out["compiled_limit"]["limit_per_s"]
         out["fraction_of_measured_limit"] = out["per_s"] / out["compiled_limit"]["measured_on_all_cores_per_s"]
+        if block:
+            out["vectorised_kernel"] = vectorised_figures(out["per_s"], scalar_times, n, out["compiled_limit"])
     if previous:
         log(f"mmg-uq: 20/20 zig-zag at the previous default step {PREVIOUS_ZIGZAG_STEP}, {n} samples x 1")
         t0 = time.perf_counter()
@@ -563,6 +572,33 @@ def _cuda() -> bool:
         return False
 
 
+def scalar_kernel(fn):
+    """``fn()`` with the Numba backend on its one-sample kernel (``NumbaStepper.form = "scalar"``), the
+    vectorised block kernel's baseline in the same rounds."""
+    from mmg.backends import NumbaStepper
+
+    saved, NumbaStepper.form = NumbaStepper.form, "scalar"
+    try:
+        return fn()
+    finally:
+        NumbaStepper.form = saved
+
+
+def vectorised_figures(per_s: float, scalar_times: list, n: int, limit: dict) -> dict:
+    """The batched (block kernel) figure against the same call on the scalar kernel, timed in the same rounds."""
+    from mmg.backends import NumbaStepper
+    from mmg.numba_block import BLOCK
+
+    scalar = n / min(scalar_times)
+    return {"form": NumbaStepper.form, "block_size": BLOCK, "per_s": per_s,
+            "fraction_of_limit": per_s / limit["limit_per_s"],
+            "fraction_of_measured_limit": per_s / limit["measured_on_all_cores_per_s"],
+            "scalar_kernel_per_s": scalar, "scalar_kernel_median_s": statistics.median(scalar_times),
+            "scalar_fraction_of_limit": scalar / limit["limit_per_s"],
+            "scalar_fraction_of_measured_limit": scalar / limit["measured_on_all_cores_per_s"],
+            "speedup_over_scalar_kernel": per_s / scalar, "repeats": len(scalar_times)}
+
+
 def usable_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
@@ -573,6 +609,7 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
     from mmg.backends import available_backends, resolve_backend
 
     t_start = time.perf_counter()
+    load_at_start = list(os.getloadavg()) if hasattr(os, "getloadavg") else None
     ship = mmg.load_ship(SHIP)
     p = ship.particulars
     c = ship.coefficients.to_dict()
@@ -612,7 +649,7 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
         limit_check = {"steps": limit.steps, "batched_steps": n_steps,
                        "final_state_max_rel_diff": max(abs(a - float(state[k])) / max(abs(float(state[k])), 1e-300)
                                                        for a, k in zip(limit.final, ("u", "v", "r", "x", "y", "psi")))}
-    batched, detail, limit_times, limit_threads_times = {}, {}, [], []
+    batched, detail, limit_times, limit_threads_times, scalar_times = {}, {}, [], [], []
     for n in sizes:
         coef = batch(ship, n, perturb, seed)
         reps = repeats_small if n <= 1000 else repeats_large
@@ -622,6 +659,10 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
             if str(n) == top and limit is not None:
                 limit_times.append(limit.run(n))
                 limit_threads_times.append(limit.run_threads(n, usable_cores()))
+                if used_backend == "numba":
+                    t0 = time.perf_counter()
+                    scalar_kernel(lambda: run(coef))
+                    scalar_times.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
             ds = run(coef)
             times.append(time.perf_counter() - t0)
@@ -769,6 +810,9 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
         # machine gave at that moment (a shared machine's other load takes from both alike)
         "fraction_of_measured_limit": None if compiled is None else batched[top] / compiled["measured_on_all_cores_per_s"],
         "compiled_limit": compiled if compiled is not None else {"installed": False, "install": "pip install numba"},
+        # the same fractions for the vectorised block kernel (the Numba default) and for the one-sample kernel,
+        # each timed in the same rounds as the limit
+        "vectorised_kernel": vectorised_figures(batched[top], scalar_times, n_top, compiled) if scalar_times else None,
         "zigzag_per_s": zigzag["per_s"],
         "compiled_limit_zigzag_per_s": zigzag["compiled_limit"].get("limit_per_s"),
         "zigzag": zigzag,
@@ -786,6 +830,7 @@ def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats
             "cpu": cpu_name(), "python": platform.python_version(), "numpy": np.__version__,
             "numba": numba_version(), "torch": _torch_version(), "cuda": _cuda(),
             "mmg_uq": mmg.__version__, "platform": platform.platform(),
+            "load_average_at_start": load_at_start,
             "load_average_at_end": list(os.getloadavg()) if hasattr(os, "getloadavg") else None,
         },
         "total_wall_s": time.perf_counter() - t_start,
@@ -818,6 +863,12 @@ def print_table(res: dict) -> None:
         print(f"  {'  (run on all cores at once)':42s} {lim['measured_on_all_cores_per_s']:12.1f}")
         print(f"  {'fraction of the limit':42s} {res['fraction_of_limit']:12.2f}")
         print(f"  {'  (of the all-cores run)':42s} {res['fraction_of_measured_limit']:12.2f}")
+    vk = res.get("vectorised_kernel")
+    if vk:
+        print(f"  {'same call, one-sample (scalar) kernel':42s} {vk['scalar_kernel_per_s']:12.1f}")
+        print(f"  {'  its fraction of the limit (all-cores run)':42s} {vk['scalar_fraction_of_limit']:12.2f} "
+              f"({vk['scalar_fraction_of_measured_limit']:.2f})")
+        print(f"  {'block kernel over scalar kernel':42s} {vk['speedup_over_scalar_kernel']:12.2f}")
     for label, v in res["batched_per_s_by_backend"].items():
         print(f"  {'backend ' + label + ', ' + max(res['batched_per_s'], key=int):42s} {v['per_s']:12.1f} {v['best_s']:10.3f}")
     d = res["default_step"]

@@ -9,9 +9,10 @@ step's four right-hand sides over the share are a backend's:
     model (Abkowitz included). One thread by default: numpy's many short loops per step contend
     for the GIL, so shares on threads gain little.
 ``"numba"``
-    The same functions of :mod:`mmg.forces` and :mod:`mmg.dynamics`, compiled by Numba
-    (:mod:`mmg.numba_kernels`) into one loop over the samples. Needs ``numba``
-    (``pip install numba``); the MMG force model only.
+    The same functions of :mod:`mmg.forces` and :mod:`mmg.dynamics`, compiled by Numba into
+    one loop over blocks of samples that LLVM vectorises (:mod:`mmg.numba_block`; within 1e-13 of
+    the one-sample loop of :mod:`mmg.numba_kernels`, ``NumbaStepper.form = "scalar"``). Needs
+    ``numba`` (``pip install numba``); the MMG force model only.
 ``"torch"``
     The same functions again, with ``np`` rebound to torch (:func:`torch_model`), on a CUDA GPU
     when one is present (``device=None``), else on the CPU. Float64 throughout. The MMG force

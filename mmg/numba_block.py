@@ -1,13 +1,14 @@
-"""The RK4 step over blocks of samples, structure of arrays, for LLVM to vectorise (optional, Numba).
+"""The RK4 step over blocks of samples, in the structure-of-arrays form LLVM vectorises (Numba's default kernel).
 
-:func:`rk4_blocks` takes :func:`mmg.numba_kernels.rk4_batch`'s arguments, with the coefficients as
-columns ``(parameter, sample)``. Each block of :data:`BLOCK` samples is copied into one flat buffer
-with fixed row offsets, and each RK4 stage runs as one loop over the block. The model is not
-restated: :data:`mmg.dynamics.MODEL_FUNCTIONS` run as written, copies of their code with ``np``
-rebound (as the torch backend does) to a namespace whose sin, cos, exp and arctan2 are the
-branch-free functions below (pip's llvmlite has no vector math library). ``c["R0"]`` reads the
-block's buffer through :class:`_Row`. These functions are accurate to about an ulp (tests/test_backends.py
-checks them against the C library), so trajectories agree with the scalar kernel to rounding, not bit for bit.
+:func:`rk4_blocks` does what :func:`mmg.numba_kernels.rk4_batch` does, :data:`BLOCK` samples at a time: each
+block's state, rudder angles and steps are rows of flat arrays, its constants rows of :func:`block_constants`,
+and each RK4 stage is one loop over the block (a compiled function with fixed row offsets, so that LLVM can
+see that its iterations are independent). The model is not restated: :data:`mmg.dynamics.MODEL_FUNCTIONS` run
+as written, copies of their code with ``np`` rebound (as the torch backend does) to a namespace whose sin, cos,
+exp and arctan2 are the branch-free functions below (pip's llvmlite has no vector math library), and ``c["R0"]``
+a field of a named tuple of the sample's coefficients. Those functions are within 2 ulp of the C library's
+(tests/test_backends.py), so trajectories agree with the one-sample kernel to rounding (1e-13), not bit for bit;
+a sample's result never depends on the other samples of its block.
 """
 
 from __future__ import annotations
@@ -29,7 +30,7 @@ from mmg.coefficients import PARAMETERS
 from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms
 from mmg.numba_kernels import _CACHE, _cache_dir, forces
 
-BLOCK = 16  # samples per block (benchmarks/README.md: 8 to 64 measured)
+BLOCK = 64  # samples per block: 4 and 8 are not vectorised; 16, 32, 64 gave 220, 200, 180 ns per sample-step
 
 # --- constants, from their definitions -------------------------------------------------------------
 _PI = Fraction("3.14159265358979323846264338327950288419716939937510582097494459230781640628620899863")
