@@ -80,6 +80,20 @@ def _as_float(typingctx, bits):
     return nbtypes.float64(nbtypes.int64), codegen
 
 
+@intrinsic
+def _wide_vectors(typingctx):
+    """Lets LLVM use the widest vectors (AVX-512) in the calling function: the attribute clang's
+    ``-mprefer-vector-width=512`` sets, which llvmlite's attribute list does not know by name."""
+    def codegen(context, builder, signature, args):
+        try:  # a hint only: the lanes compute the same bits at any width
+            set.add(builder.function.attributes, '"prefer-vector-width"="512"')
+        except Exception:
+            pass
+        return context.get_dummy_value()
+
+    return nbtypes.none(), codegen
+
+
 @inline
 def _sincos(x):
     """(sin x, cos x): x = k pi/2 + r (Cody-Waite, pi/2 in three parts; good for |x| < 1e6), then the quadrant."""
@@ -183,6 +197,7 @@ def _coefficient_getitem(row, key):
 def _stage(y, k_in, k_out, constants, inputs, angle, h, scale, first, p):
     """k_out = f(y + scale h k_in) over the block; f(y) itself where ``first`` (the scalar step's first stage)."""
     B = BLOCK
+    _wide_vectors()
     for i in range(B):
         hh = scale * inputs[h * B + i]
         u = y[i] if first else y[i] + hh * k_in[i]
