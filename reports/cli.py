@@ -562,16 +562,17 @@ def _ship_help() -> str:
     return f"ship name ({', '.join(mmg.available_ships())}) or a ship .toml file"
 
 
-def _coefficients_help(what: str = "coefficient set") -> str:
+def _add_ship_and_set(p, what: str = "coefficient set", recorded: str = "the --coefficients file") -> None:
+    """``--ship`` (default: the ship the coefficient files record) and ``--coefficients``."""
     import mmg
 
-    return f"{what} ({', '.join(mmg.available_coefficient_sets())}) or a .toml file (default: the ship's)"
+    p.add_argument("--ship", default=None, help=f"{_ship_help()} (default: the one {recorded} records, else kvlcc2-l7)")
+    p.add_argument("--coefficients", default=None,
+                   help=f"{what} ({', '.join(mmg.available_coefficient_sets())}) or a .toml file (default: the ship's)")
 
 
 def _add_uq_options(p, default_n: int):
-    p.add_argument("--ship", default=None,
-                   help=_ship_help() + " (default: the one the --coefficients or --from file records, else kvlcc2-l7)")
-    p.add_argument("--coefficients", default=None, help=_coefficients_help("nominal coefficient set"))
+    _add_ship_and_set(p, "nominal coefficient set", "the --coefficients or --from file")
     from mmg.registry import registry
 
     studied = {key: cls for key, cls in registry().items() if cls.options is not None and cls.indices is not None}
@@ -601,9 +602,7 @@ def _add_uq_options(p, default_n: int):
 
 
 def _add_ship_options(p):
-    p.add_argument("--ship", default=None,
-                   help=_ship_help() + " (default: the one the --coefficients file records, else kvlcc2-l7)")
-    p.add_argument("--coefficients", default=None, help=_coefficients_help())
+    _add_ship_and_set(p)
     p.add_argument("--rps", type=float, default=None, help="propeller revolutions [1/s] (default: self-propulsion at U0)")
     p.add_argument("--rudder-rate", type=float, default=None, help="rudder rate [deg/s] at this scale (default: 2.34 deg/s full scale, Froude-scaled)")
     p.add_argument("--out", type=Path, default=None, help="write the trajectory to this NetCDF file")
@@ -632,9 +631,7 @@ def build_parser() -> argparse.ArgumentParser:
     cap = sub.add_parser("captive", help="captive-test data: the virtual towing tank or the HMRI KVLCC2 tests")
     csub = cap.add_subparsers(dest="source", required=True)
     v = csub.add_parser("virtual", help="virtual towing tank with the paper's test plan")
-    v.add_argument("--ship", default=None,
-                   help=_ship_help() + " (default: the one the --coefficients file records, else kvlcc2-l7)")
-    v.add_argument("--coefficients", default=None, help=_coefficients_help("truth coefficient set"))
+    _add_ship_and_set(v, "truth coefficient set")
     v.add_argument("--noise", default="0", help="relative noise per channel, e.g. 0.02 or 2%%")
     v.add_argument("--noise-abs", default="0", help="absolute noise per channel (Prime II units)")
     v.add_argument("--discrepancy", type=float, default=0.0, help="amplitude of model-form terms outside the MMG polynomials")

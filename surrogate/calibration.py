@@ -29,13 +29,9 @@ def write_calibrated_set(path, result: CalibrationResult, *, name: str, descript
     std = result.std
     calibrated = set(result.parameters)
     runs = ", ".join(fit_runs)
-    sources = {}
-    for n in result.coefficients().names:
-        if n in calibrated:
-            sources[n] = (f"calibrated on free-running runs {runs} (Laplace posterior std {std[n]:.4g}); prior "
-                          f"{prior_set} {result.prior_mean[result.parameters.index(n)]:.6g} +- {result.prior_std[n]:.4g}")
-        else:
-            sources[n] = f"prior: {prior_set}"
+    sources = {n: (f"calibrated on free-running runs {runs} (Laplace posterior std {std[n]:.4g}); prior "
+                   f"{prior_set} {result.prior_mean[result.parameters.index(n)]:.6g} +- {result.prior_std[n]:.4g}")
+               if n in calibrated else f"prior: {prior_set}" for n in result.coefficients().names}
     corr = result.correlation
     calibration = {
         "fit_runs": list(fit_runs), "parameters": list(result.parameters), "prior_set": prior_set,

@@ -567,10 +567,8 @@ def design_plan(
 def _summarise(ev: PlanEvaluator, scorer: _Scorer, plan: list, targets: dict, steps: dict | None = None) -> Design:
     cov, var = ev.covariance_and_variances(plan, list(targets))
     base = scorer.score(plan)
-    value = []
-    for i in plan:
-        s = scorer.score([k for k in plan if k != i])
-        value.append(float("inf") if not np.isfinite(s) else (s - base) / base)
+    without = [scorer.score([k for k in plan if k != i]) for i in plan]
+    value = [float("inf") if not np.isfinite(s) else (s - base) / base for s in without]
     table = ev.candidates.iloc[plan].reset_index(drop=True).loc[:, list(PLAN_COLUMNS)]
     table.insert(0, "condition", describe(table))
     table["step"] = [steps.get(i, 0) if steps else 0 for i in plan]
@@ -632,10 +630,8 @@ def repeated_identification(ship: Ship, plan: pd.DataFrame, noise: MeasurementMo
     from surrogate.least_squares import LeastSquares
 
     seeds = np.random.SeedSequence(seed).generate_state(repetitions)
-    rows = []
-    for s in seeds:
-        frame = virtual_captive_test(ship, plan, measurement=noise, seed=int(s))
-        rows.append(LeastSquares(noise=noise, ship=ship, hull_tests=hull_tests).fit(frame).coefficients_)
+    rows = [LeastSquares(noise=noise, ship=ship, hull_tests=hull_tests)
+            .fit(virtual_captive_test(ship, plan, measurement=noise, seed=int(s))).coefficients_ for s in seeds]
     return pd.DataFrame(rows).reset_index(drop=True)
 
 

@@ -426,12 +426,8 @@ def _levenberg_marquardt(problem: _Problem, z, max_iterations, fd_step, toleranc
 
 def _residual_table(problem: _Problem, runs, start: np.ndarray, z: np.ndarray) -> pd.DataFrame:
     raw = problem.raw(np.vstack([start, z]))
-    rows = []
-    for run, res in zip(runs, raw):
-        for c in CHANNELS:
-            rows.append({"run": run.name, "channel": c, "units": CHANNEL_UNITS[c],
-                         "rms_start": float(np.sqrt(np.nanmean(res[c][0] ** 2))),
-                         "rms_calibrated": float(np.sqrt(np.nanmean(res[c][1] ** 2))),
-                         "scale": float(problem.scales[(run.name, c)]),
-                         "n": int(run.times.size)})
-    return pd.DataFrame(rows)
+    return pd.DataFrame([{"run": run.name, "channel": c, "units": CHANNEL_UNITS[c],
+                          "rms_start": float(np.sqrt(np.nanmean(res[c][0] ** 2))),
+                          "rms_calibrated": float(np.sqrt(np.nanmean(res[c][1] ** 2))),
+                          "scale": float(problem.scales[(run.name, c)]),
+                          "n": int(run.times.size)} for run, res in zip(runs, raw) for c in CHANNELS])

@@ -215,11 +215,8 @@ class Sequence:
 
     def final_values(self, raw: dict) -> dict:
         """Every reported coefficient from the regression coefficients ``raw``."""
-        out = {}
-        for n in self.reported:
-            d = self.derived.get(n)
-            out[n] = float(d.value(*(raw[x] for x in d.needs)) if d else raw[n])
-        return out
+        return {n: float(d.value(*(raw[x] for x in d.needs)) if (d := self.derived.get(n)) else raw[n])
+                for n in self.reported}
 
     def final_jacobian(self, raw: dict, raw_names, names=None) -> np.ndarray:
         """d(reported ``names``, default all) / d(``raw_names``) at ``raw``."""
