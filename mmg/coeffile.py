@@ -243,10 +243,8 @@ def _legacy_posterior(cal: dict, where: str):
     names = tuple(std)
     s = np.array([std[n] for n in names])
     corr = cal.get("correlation")
-    if isinstance(corr, dict) and all(n in corr for n in names):
-        c = _matrix([corr[n] for n in names], (len(names), len(names)), f"{where}: [calibration.correlation]")
-    else:
-        c = np.eye(len(names))
+    c = (_matrix([corr[n] for n in names], (len(names), len(names)), f"{where}: [calibration.correlation]")
+         if isinstance(corr, dict) and all(n in corr for n in names) else np.eye(len(names)))
     return names, c * np.outer(s, s)
 
 

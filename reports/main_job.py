@@ -327,10 +327,8 @@ def _identify(method: str, frame: pd.DataFrame, config: ReportConfig) -> tuple[o
             est = LeastSquares(**options).fit(frame)
         elif method == "svm":
             params = {**config.svm, **options}
-            if config.tune_svm:
-                est = identify(frame, "svm", seed=config.seed, **params)
-            else:
-                est = SVM(seed=config.seed, **params).fit(frame)
+            est = (identify(frame, "svm", seed=config.seed, **params) if config.tune_svm
+                   else SVM(seed=config.seed, **params).fit(frame))
         else:
             est = ANN(seed=config.seed, **config.ann, **options).fit(frame)
     seen = notes + list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))

@@ -318,10 +318,8 @@ def calibrate(
         z[:len(parameters)] = np.linalg.solve(chol, theta0 - prior_mean)
     start_z = z.copy()
     start_theta = problem.theta(z)[0]
-    if sigma is not None:
-        problem.scales = {(run.name, c): float(sigma[c]) for run in prepared for c in CHANNELS}
-    else:
-        problem.scales = _residual_scales(problem, z)
+    problem.scales = ({(run.name, c): float(sigma[c]) for run in prepared for c in CHANNELS} if sigma is not None
+                      else _residual_scales(problem, z))
     history, notes = [], []
     iterations, converged = 0, False
     passes = 1 + (REWEIGHT_PASSES if reweight and sigma is None else 0)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import re
 import warnings
+from collections import Counter
 
 import numpy as np
 import xarray as xr
@@ -177,11 +178,8 @@ def montecarlo_campaign(
         ds["coefficients"] = (("sample", "parameter"), np.stack([values.column(p) for p in space.names], axis=1),
                               {"long_name": "varied coefficients of each sample"})
         ds = ds.assign_coords(parameter=list(space.names))
-    reasons = {}
-    if "diverged_reason" in samples:
-        for reason in samples["diverged_reason"].values.astype(str):
-            if reason:
-                reasons[reason] = reasons.get(reason, 0) + 1
+    reasons = (dict(Counter(r for r in samples["diverged_reason"].values.astype(str) if r))
+               if "diverged_reason" in samples else {})
     ds.attrs = netcdf_attrs({
         "Conventions": "CF-1.8",
         "title": "Monte Carlo propagation",

@@ -571,10 +571,8 @@ class ParameterSpace:
         parts = []
         for b in range(start // _BLOCK, (stop - 1) // _BLOCK + 1 if stop > start else start // _BLOCK):
             rng = np.random.default_rng(np.random.SeedSequence(seed, spawn_key=(b,)))
-            if self.kind == "ensemble":
-                block = self.members[rng.integers(0, self.members.shape[0], size=_BLOCK)]
-            else:
-                block = self.varied_values(rng.random((_BLOCK, self.dimension)))
+            block = (self.members[rng.integers(0, self.members.shape[0], size=_BLOCK)] if self.kind == "ensemble"
+                     else self.varied_values(rng.random((_BLOCK, self.dimension))))
             lo, hi = max(start - b * _BLOCK, 0), min(stop - b * _BLOCK, _BLOCK)
             parts.append(block[lo:hi])
         values = np.concatenate(parts, axis=0) if parts else np.zeros((0, self.dimension))
