@@ -534,10 +534,8 @@ def _write_netcdf(frame: pd.DataFrame, path: Path) -> None:
     variables = {}
     for column in frame.columns:
         values = frame[column]
-        if not (pd.api.types.is_numeric_dtype(values) or pd.api.types.is_bool_dtype(values)):
-            data = np.array(["" if _is_missing(v) else str(v) for v in values], dtype=object)
-        else:
-            data = values.to_numpy()
+        data = (values.to_numpy() if pd.api.types.is_numeric_dtype(values) or pd.api.types.is_bool_dtype(values)
+                else np.array(["" if _is_missing(v) else str(v) for v in values], dtype=object))
         attrs = {"units": frame.attrs.get("units", {}).get(column, UNITS.get(column, ""))}
         if column in LONG_NAMES:
             attrs["long_name"] = LONG_NAMES[column]

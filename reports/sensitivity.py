@@ -220,11 +220,8 @@ def _bar_figure(sobol: dict, manoeuvres: dict, path: Path) -> None:
 def _group_figure(results, path: Path) -> None:
     """Small multiples, one panel per study, manoeuvre and index: few bars each, so nothing needs ten colours."""
     plt = pyplot()
-    panels = []
-    for m, ds in results.sobol.items():
-        panels += [("box", m, o) for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
-    for m, ds in results.posterior_sobol.items():
-        panels += [("posterior", m, o) for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
+    panels = [(study, m, o) for study, runs in (("box", results.sobol), ("posterior", results.posterior_sobol))
+              for m, ds in runs.items() for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
     if not panels:
         return
     cols = min(4, len(panels))

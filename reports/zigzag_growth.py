@@ -37,10 +37,9 @@ def _quiet_nanmean(values, axis=None):
 
 
 def band_table(results) -> pd.DataFrame:
-    frames = []
-    for (key, space), ds in results.mc_zigzag.items():
-        frames += [band_frame(ds, series, manoeuvre=key, space=space, series=series)
-                   for series in ("psi_deg", "r_deg_s") if series in ds["series"].values]
+    frames = [band_frame(ds, series, manoeuvre=key, space=space, series=series)
+              for (key, space), ds in results.mc_zigzag.items()
+              for series in ("psi_deg", "r_deg_s") if series in ds["series"].values]
     return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
