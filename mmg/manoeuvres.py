@@ -458,9 +458,7 @@ class ZigZag(Manoeuvre):
     @property
     def outputs(self):
         """Overshoots 1..K and their times, reversal times 1..K+1, time to check and period (K >= 2)."""
-        names = []
-        for k in range(1, self.overshoots + 1):
-            names += [f"overshoot_{k}_deg", f"overshoot_{k}_time_s"]
+        names = [f"overshoot_{k}_{what}" for k in range(1, self.overshoots + 1) for what in ("deg", "time_s")]
         names += [f"reversal_{k}_time_s" for k in range(1, self.overshoots + 2)]
         return tuple(names + ["time_to_check_s"] + (["period_s"] if self.overshoots >= 2 else []))
 

@@ -254,12 +254,8 @@ class PlanEvaluator:
     def _subgroups(self, selected) -> dict:
         mask = np.zeros(self.n_candidates, dtype=bool)
         mask[np.asarray(selected, dtype=int)] = True
-        out = {}
-        for g, grp in self.groups.items():
-            keep = np.flatnonzero(mask[self.positions[g]])
-            if keep.size:
-                out[g] = grp.take(keep)
-        return out
+        return {g: grp.take(keep) for g, grp in self.groups.items()
+                if (keep := np.flatnonzero(mask[self.positions[g]])).size}
 
     def gaps(self, selected) -> tuple[dict, list]:
         """The regressions a plan cannot run and the coefficients it leaves undetermined (no solve)."""

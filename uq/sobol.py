@@ -225,10 +225,8 @@ def analyze(
         ds["series_units"] = ("series", [outputs[v].attrs.get("units", "") for v in series])
         for k in keys:
             values = table[k].reshape(shape + table[k].shape[1:])
-            if k.startswith("S2"):
-                ds[k.replace("S2", "S2_series")] = (("series", "time", factor, second), values, attrs(k))
-            else:
-                ds[k.replace(k[:2], k[:2] + "_series", 1)] = (("series", "time", factor), values, attrs(k))
+            dims = ("series", "time", factor, second) if k.startswith("S2") else ("series", "time", factor)
+            ds[k.replace(k[:2], k[:2] + "_series", 1)] = (dims, values, attrs(k))
         ds["n_used_series"] = (("series", "time"), used.reshape(shape), {"long_name": "base points analysed"})
         ds["series_mean"] = (("series", "time"), mean.reshape(shape))
         ds["series_variance"] = (("series", "time"), var.reshape(shape), {"long_name": "variance over the design's A and B points"})
