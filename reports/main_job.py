@@ -170,13 +170,9 @@ def find_marin(free_running: str | Path | None) -> tuple[dict[str, Path], str, s
         if not folder.is_dir():
             raise FileNotFoundError(f"free-running folder {folder} does not exist (expected the MARIN_FREE_KVLCC2_*_m.dat files in it)")
         candidates = [folder, folder / "kvlcc2" / "free_running"]
-        paths = {}
-        for run in MARIN_RUNS:
-            for c in candidates:
-                p = c / f"MARIN_FREE_KVLCC2_{run}_m.dat"
-                if p.is_file():
-                    paths[run] = p
-                    break
+        found = {run: [p for c in candidates if (p := c / f"MARIN_FREE_KVLCC2_{run}_m.dat").is_file()]
+                 for run in MARIN_RUNS}
+        paths = {run: files[0] for run, files in found.items() if files}
         where = str(folder)
     else:
         paths = {run: mmg.marin_run_path(run) for run in MARIN_RUNS if mmg.marin_run_path(run).is_file()}
