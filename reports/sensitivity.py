@@ -221,7 +221,8 @@ def _group_figure(results, path: Path) -> None:
     """Small multiples, one panel per study, manoeuvre and index: few bars each, so nothing needs ten colours."""
     plt = pyplot()
     panels = [(study, m, o) for study, runs in (("box", results.sobol), ("posterior", results.posterior_sobol))
-              for m, ds in runs.items() for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
+              for m, ds in runs.items()
+              for o in KEY_OUTPUTS.get(m, ()) if "ST_group" in ds and o in ds["output"].values]
     if not panels:
         return
     cols = min(4, len(panels))
