@@ -265,6 +265,11 @@ def block_constants(columns: dict, body: np.ndarray, n: int) -> np.ndarray:
     if missing:
         raise KeyError(f"coefficient {missing[0]!r} is not in this set (it has: {', '.join(columns)})")
     rows = [np.broadcast_to(np.asarray(columns[k], dtype=float), (n,)) for k in PARAMETERS] + list(body)
-    blocks = -(-n // BLOCK)
-    padded = np.stack(rows)[:, np.minimum(np.arange(blocks * BLOCK), n - 1)]
-    return np.ascontiguousarray(padded.reshape(_CONSTANT_ROWS, blocks, BLOCK).transpose(1, 0, 2).reshape(blocks, -1))
+    blocks, full = -(-n // BLOCK), n // BLOCK
+    out = np.empty((blocks, _CONSTANT_ROWS, BLOCK))
+    for r, values in enumerate(rows):  # each row written into place: no stacked, gathered and transposed copies
+        out[:full, r] = values[:full * BLOCK].reshape(full, BLOCK)
+        if full < blocks:
+            out[full, r, :n - full * BLOCK] = values[full * BLOCK:]
+            out[full, r, n - full * BLOCK:] = values[n - 1]
+    return out.reshape(blocks, -1)
