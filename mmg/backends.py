@@ -10,7 +10,7 @@ step's four right-hand sides over the share are a backend's:
     for the GIL, so shares on threads gain little.
 ``"numba"``
     The same functions of :mod:`mmg.forces` and :mod:`mmg.dynamics`, compiled by Numba into
-    one loop over blocks of samples that LLVM vectorises (:mod:`mmg.numba_block`; within 1e-13 of
+    one loop over blocks of samples that LLVM vectorises (:mod:`mmg.numba_block`; within 2.3e-13 of
     the one-sample loop of :mod:`mmg.numba_kernels`, ``NumbaStepper.form = "scalar"``). Needs
     ``numba`` (``pip install numba``); the MMG force model only.
 ``"torch"``
@@ -28,6 +28,7 @@ indices within 1e-9 Lpp); each sample's result never depends on the others in it
 from __future__ import annotations
 
 import builtins
+import copy
 import functools
 import math
 import multiprocessing
@@ -91,12 +92,12 @@ def resolve_backend(backend: str, force_model=forces.mmg_forces) -> str:
 
 def stepper(backend: str, particulars, coefficients, n_P: np.ndarray, force_model=forces.mmg_forces, *,
             device=None):
-    """An object whose ``step(t, state, dt, rudder, split_at=None)`` is one RK4 step of the
-    ``(6, sample)`` state, split in two at ``split_at`` where that is finite
-    (:func:`mmg.integrate.rk4_step_split`); ``t`` and ``dt`` are scalars or per-sample arrays.
-    ``subset(rows)`` is the same stepper for the samples ``rows`` only (an event's partial steps).
+    """An object whose ``step(t, state, dt, rudder)`` is one RK4 step of the ``(6, sample)`` state, split in two
+    where a sample's rudder ramp reaches its command inside the step (:meth:`mmg.rudder.RudderState.corner`,
+    :func:`mmg.integrate.rk4_step_split`); ``t`` and ``dt`` are scalars or per-sample arrays. ``subset(rows)`` is
+    the same stepper for the samples ``rows`` only (an event's partial steps).
 
-    ``rudder`` is the manoeuvre's :class:`mmg.manoeuvres.RudderState` (the rudder angle is an exact
+    ``rudder`` is the manoeuvre's :class:`mmg.rudder.RudderState` (the rudder angle is an exact
     function of time, evaluated at the stage times). ``device`` (torch): a torch device, default
     CUDA when available.
     """
@@ -122,10 +123,11 @@ class NumpyStepper:
         p, c, model = self._args
         return NumpyStepper(p, c.select(rows), self.n_P[rows], model)
 
-    def step(self, t, state, dt, rudder, split_at=None):
+    def step(self, t, state, dt, rudder):
         def f(s, y):
             return self.field(y, rudder.angle(s), self.n_P)
 
+        split_at = rudder.corner(t, dt)
         return rk4_step(f, t, state, dt) if split_at is None else rk4_step_split(f, t, state, dt, split_at)
 
 
@@ -151,42 +153,39 @@ class NumbaStepper:
 
         columns = coefficients.columns()
         n = coefficients.n_samples
-        self.body = kernels.body_terms(RigidBody.of(particulars, columns), n)
+        body = kernels.body_terms(RigidBody.of(particulars, columns), n)
         if self.form == "block":
-            self.constants = (numba_block.block_constants(columns, self.body, n),)
+            self.constants = (numba_block.block_constants(columns, body, n),)
             self.kernel = numba_block.rk4_blocks
         else:
-            self.constants = (kernels.coefficient_records(columns, n), self.body)
+            self.constants = (kernels.coefficient_records(columns, n), body)
             self.kernel = kernels.rk4_batch
-        self._args = (particulars, coefficients)
         self.ship = ship_constants(particulars)
         self.n_P = np.ascontiguousarray(n_P, dtype=float)
+        self.rows = _ALL
 
     def subset(self, rows):
-        p, c = self._args
-        part = NumbaStepper.__new__(NumbaStepper)
-        part.form = self.form
-        NumbaStepper.__init__(part, p, c.select(rows), self.n_P[rows])
+        """The same constants, the kernel told which of the batch's samples it steps (nothing is laid out again)."""
+        part = copy.copy(self)
+        rows = np.ascontiguousarray(rows, dtype=np.int64)
+        part.rows = rows if self.rows is _ALL else self.rows[rows]
         return part
 
-    def step(self, t, state, dt, rudder, split_at=None):
+    def step(self, t, state, dt, rudder):
         n = state.shape[1]
-        if split_at is None:
-            split = np.zeros(n, dtype=bool)
-            h1, h2 = np.broadcast_to(np.asarray(dt, dtype=float), (n,)).copy(), np.zeros(n)
-            times = (t, t + 0.5 * h1, t + h1)
-        else:  # the stage times of rk4_step_split's two steps
-            split = np.isfinite(split_at)
-            h1 = np.where(split, split_at - t, dt)
-            h2 = np.where(split, dt - h1, 0.0)
-            t2 = t + h1
-            times = (t, t + 0.5 * h1, t2, t2 + 0.5 * h2, t2 + h2)
-        angles = np.empty((5, n))
-        for row, s in enumerate(times):
-            angles[row] = rudder.angle(s)
         out = np.empty(state.shape)  # C order, as the kernel's one compiled signature takes it
-        self.kernel(np.ascontiguousarray(state), h1, h2, split, angles, self.n_P, self.ship, *self.constants, out)
+        ramp = (np.ascontiguousarray(a, dtype=float) for a in (rudder.command, rudder.start_time, rudder.start_angle))
+        self.kernel(np.ascontiguousarray(state), _per_sample(t, n), _per_sample(dt, n), *ramp, float(rudder.rate),
+                    self.rows, self.n_P, self.ship, *self.constants, out)
         return out
+
+
+_ALL = np.empty(0, dtype=np.int64)  # a stepper's rows: the whole batch
+
+
+def _per_sample(value, n: int) -> np.ndarray:
+    """A scalar or per-sample time as a float array of n (C order: the kernel's one compiled signature)."""
+    return np.full(n, value, dtype=float) if np.ndim(value) == 0 else np.ascontiguousarray(value, dtype=float)
 
 
 # --- torch -------------------------------------------------------------------------------------
@@ -249,8 +248,9 @@ class TorchStepper:
     def _tensor(self, a):
         return self.torch.as_tensor(np.ascontiguousarray(a, dtype=np.float64), device=self.device)
 
-    def step(self, t, state, dt, rudder, split_at=None):
+    def step(self, t, state, dt, rudder):
         model, torch = self.model, self.torch
+        split_at = rudder.corner(t, dt)
 
         def f(s, y):
             u, v, r, _, _, psi = y

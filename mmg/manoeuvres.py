@@ -28,6 +28,7 @@ from dataclasses import dataclass, field, fields, replace
 import numpy as np
 
 from mmg.ittc import STEADY_RUN_DEG, turning_indices, zigzag_indices
+from mmg.rudder import RudderState
 
 SIDES = ("starboard", "port")
 TURNING_OUTPUTS = (
@@ -56,45 +57,6 @@ class Option:
     @property
     def flag(self) -> str:
         return "--" + self.name.replace("_", "-")
-
-
-@dataclass
-class RudderState:
-    """Per-sample steering state: ramp from ``start_angle`` at ``start_time`` towards ``command``."""
-
-    command: np.ndarray
-    start_time: np.ndarray
-    start_angle: np.ndarray
-    rate: float  # rad/s
-    phase: np.ndarray  # events so far (reversals, steps)
-
-    @classmethod
-    def at_rest(cls, n: int, command: float, rate_rad_s: float) -> "RudderState":
-        return cls(
-            command=np.full(n, float(command)),
-            start_time=np.zeros(n),
-            start_angle=np.zeros(n),
-            rate=float(rate_rad_s),
-            phase=np.zeros(n, dtype=int),
-        )
-
-    def angle(self, t) -> np.ndarray:
-        """Actual rudder angle [rad] at time t: the rate-limited ramp towards the command."""
-        reach = self.rate * np.maximum(t - self.start_time, 0.0)
-        return self.start_angle + np.clip(self.command - self.start_angle, -reach, reach)
-
-    def take(self, rows: np.ndarray) -> RudderState:
-        """The state of the samples ``rows`` (a copy)."""
-        return RudderState(self.command[rows], self.start_time[rows], self.start_angle[rows], self.rate,
-                           self.phase[rows])
-
-    def steer(self, t_event: np.ndarray, command: np.ndarray, hit: np.ndarray) -> None:
-        """From ``t_event`` on, move towards ``command``, for the samples in ``hit``."""
-        current = self.angle(t_event)
-        self.start_angle = np.where(hit, current, self.start_angle)
-        self.start_time = np.where(hit, t_event, self.start_time)
-        self.command = np.where(hit, command, self.command)
-        self.phase = self.phase + hit
 
 
 def _check_angle(name: str, value: float, low: float = -90.0, high: float = 90.0) -> float:

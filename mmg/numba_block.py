@@ -1,14 +1,16 @@
 """The RK4 step over blocks of samples, in the structure-of-arrays form LLVM vectorises (Numba's default kernel).
 
 :func:`rk4_blocks` does what :func:`mmg.numba_kernels.rk4_batch` does, :data:`BLOCK` samples at a time: each
-block's state, rudder angles and steps are rows of flat arrays, its constants rows of :func:`block_constants`,
+block's state, rudder ramps, steps and stage rudder angles are rows of flat arrays, its constants rows of
+:func:`block_constants` (gathered per sample for a subset of the batch, an event's partial steps),
 and each RK4 stage is one loop over the block (a compiled function with fixed row offsets, so that LLVM can
 see that its iterations are independent). The model is not restated: :data:`mmg.dynamics.MODEL_FUNCTIONS` run
-as written, copies of their code with ``np`` rebound (as the torch backend does) to a namespace whose sin, cos,
-exp and arctan2 are the branch-free functions below (pip's llvmlite has no vector math library), and ``c["R0"]``
-a field of a named tuple of the sample's coefficients. Those functions are within 2 ulp of the C library's
-(tests/test_backends.py), so trajectories agree with the one-sample kernel to rounding (1e-13), not bit for bit;
-a sample's result never depends on the other samples of its block.
+as written, and so do the rudder's (:data:`mmg.rudder.RUDDER_FUNCTIONS`): copies of their code with ``np`` rebound
+(as the torch backend does) to a namespace whose sin, cos, exp and arctan2 are the branch-free functions below (pip's
+llvmlite has no vector math library), and ``c["R0"]`` a field of a named tuple of the sample's coefficients. Those functions are within 2 ulp of the C library's
+(tests/test_backends.py, compiled as here), and the kernel lets LLVM fuse multiplies and adds (:data:`FLAGS`), so
+trajectories agree with the one-sample kernel to rounding (within 2.3e-13 of each variable's scale over zig-zags with
+a 5 % coefficient spread), not bit for bit; a sample's result never depends on the other samples of its block.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from numba.extending import intrinsic, overload
 from mmg.coefficients import PARAMETERS
 from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms
 from mmg.numba_kernels import _CACHE, _cache_dir, forces
+from mmg.rudder import RUDDER_FUNCTIONS
 
 BLOCK = 64  # samples per block: 4 and 8 are not vectorised; 16, 32, 64 gave 220, 200, 180 ns per sample-step
 
@@ -63,7 +66,12 @@ _C = tuple(float(Fraction((-1) ** n, math.factorial(2 * n))) for n in range(2, 1
 _E = tuple(float(Fraction(1, math.factorial(n))) for n in range(2, 14))
 _A = tuple(float(Fraction((-1) ** n, 2 * n + 1)) for n in range(1, 21))
 
-inline = numba.njit(inline="always", error_model="numpy")  # inlined into the block loop
+# Every function here is compiled with these flags (the inlined ones with their caller's): numpy's error model (no
+# ZeroDivisionError checks) and ``contract``, which lets LLVM fuse a multiply and an add into one FMA (one rounding in
+# place of two; no other fast-math assumption: NaN, infinities and signed zeros keep their IEEE meaning). It makes the
+# kernel 18-20 % faster; a sample's result still never depends on its block (tests/test_backends.py).
+FLAGS = {"error_model": "numpy", "fastmath": {"contract"}}
+inline = numba.njit(inline="always", **FLAGS)  # inlined into the block loop
 
 
 @inline
@@ -156,19 +164,22 @@ def arctan2(y, x):
 _block_np = types.ModuleType("mmg.numba_block.np")
 _block_np.sin, _block_np.cos, _block_np.exp, _block_np.arctan2 = sin, cos, exp, arctan2
 _block_np.sqrt, _block_np.abs, _block_np.pi = inline(lambda x: math.sqrt(x)), inline(lambda x: abs(x)), np.pi
+_block_np.maximum, _block_np.minimum = inline(lambda a, b: max(a, b)), inline(lambda a, b: min(a, b))
 
 _scope = {"__builtins__": builtins, "__name__": __name__, "np": _block_np}
-for _fn in MODEL_FUNCTIONS:
+for _fn in MODEL_FUNCTIONS + RUDDER_FUNCTIONS:
     _scope[_fn.__name__] = inline(types.FunctionType(_fn.__code__, _scope, _fn.__name__, _fn.__defaults__))
 _scope["select"] = forces.select  # a branch (mmg.numba_kernels)
-_totals, _derivatives = _scope["mmg_force_totals"], _scope["state_derivatives"]
+_totals, _derivatives, _stage_angles = _scope["mmg_force_totals"], _scope["state_derivatives"], _scope["stage_angles"]
 
 # --- a block: rows of BLOCK values in flat arrays (fixed offsets, so LLVM sees the loops' dependences) ---------
 _NCOEF = len(PARAMETERS)
 _BODY = _NCOEF  # rows of a block's constants: coefficients, then BodyTerms
 _CONSTANT_ROWS = _BODY + len(BodyTerms._fields)
-_NP, _ANGLES, _H1, _H2 = 0, 1, 6, 7  # rows of a block's per-step inputs
-_STEP_ROWS = 8
+# rows of a block's per-step inputs: what the step is given, then what _rudder makes of it
+_T, _H, _COMMAND, _START_TIME, _START_ANGLE, _NP = range(6)
+_H1, _H2, _SPLIT, _ANGLES = 6, 7, 8, 9  # _ANGLES: 5 rows, the rudder at the stage times
+_STEP_ROWS = 14
 
 _Coefficients = namedtuple("_Coefficients", PARAMETERS)  # c of the model: c["R0"] is the field R0
 
@@ -193,7 +204,26 @@ def _coefficient_getitem(row, key):
         return lambda row, key: row[k]
 
 
-@numba.njit(error_model="numpy")
+@numba.njit(**FLAGS)
+def _rudder(inputs, rate):
+    """Each sample's steps and its rudder angle at their stage times (:func:`mmg.rudder.stage_angles`); whether any
+    sample of the block has its step split at a ramp corner."""
+    B = BLOCK
+    _wide_vectors()
+    for i in range(B):
+        h1, h2, split, a0, a1, a2, a3, a4 = _stage_angles(
+            inputs[_T * B + i], inputs[_H * B + i], inputs[_COMMAND * B + i], inputs[_START_TIME * B + i],
+            inputs[_START_ANGLE * B + i], rate)
+        inputs[_H1 * B + i], inputs[_H2 * B + i], inputs[_SPLIT * B + i] = h1, h2, 1.0 if split else 0.0
+        inputs[_ANGLES * B + i], inputs[(_ANGLES + 1) * B + i], inputs[(_ANGLES + 2) * B + i] = a0, a1, a2
+        inputs[(_ANGLES + 3) * B + i], inputs[(_ANGLES + 4) * B + i] = a3, a4
+    any_split = 0.0
+    for i in range(B):
+        any_split = max(any_split, inputs[_SPLIT * B + i])
+    return any_split > 0.0
+
+
+@numba.njit(**FLAGS)
 def _stage(y, k_in, k_out, constants, inputs, angle, h, scale, first, p):
     """k_out = f(y + scale h k_in) over the block; f(y) itself where ``first`` (the scalar step's first stage)."""
     B = BLOCK
@@ -211,7 +241,7 @@ def _stage(y, k_in, k_out, constants, inputs, angle, h, scale, first, p):
         k_out[i], k_out[B + i], k_out[2 * B + i], k_out[3 * B + i], k_out[4 * B + i], k_out[5 * B + i] = k
 
 
-@numba.njit(error_model="numpy")
+@numba.njit(**FLAGS)
 def _step(y, z, k1, k2, k3, k4, constants, inputs, angle, h, p):
     """One RK4 step of the block y into z: :func:`mmg.numba_kernels.rk4_sample_step`'s stages and sums."""
     B = BLOCK
@@ -227,32 +257,38 @@ def _step(y, z, k1, k2, k3, k4, constants, inputs, angle, h, p):
 
 with _cache_dir(_CACHE):
 
-    @numba.njit(cache=_CACHE is not None, nogil=True, error_model="numpy")
-    def rk4_blocks(state, h1, h2, split, angles, n_P, p, constants, out):
-        """:func:`mmg.numba_kernels.rk4_batch` block by block; ``constants`` from :func:`block_constants`."""
+    @numba.njit(cache=_CACHE is not None, nogil=True, **FLAGS)
+    def rk4_blocks(state, t, h, command, start_time, start_angle, rate, rows, n_P, p, constants, out):
+        """:func:`mmg.numba_kernels.rk4_batch` block by block; ``constants`` from :func:`block_constants`. With
+        ``rows`` (empty: all), sample i is the batch's ``rows[i]``: its constants are gathered into a block."""
         B = BLOCK
         n = state.shape[1]
+        subset = rows.shape[0] > 0
         y, z1, z2 = np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B)
         k1, k2, k3, k4 = np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B), np.zeros(6 * B)
         inputs = np.zeros(_STEP_ROWS * B)
-        for b in range(constants.shape[0]):
+        gathered = np.zeros(constants.shape[1])
+        for b in range(-(-n // B)):
             b0 = b * B
             m = min(B, n - b0)
-            any_split = False
             for i in range(B):
                 j = b0 + min(i, m - 1)  # a short last block repeats its last sample
+                g = rows[j] if subset else j
                 for q in range(6):
                     y[q * B + i] = state[q, j]
-                for q in range(5):
-                    inputs[(_ANGLES + q) * B + i] = angles[q, j]
-                inputs[_NP * B + i], inputs[_H1 * B + i], inputs[_H2 * B + i] = n_P[j], h1[j], h2[j]
-                any_split = any_split or split[j]
-            c = constants[b]
+                inputs[_T * B + i], inputs[_H * B + i], inputs[_NP * B + i] = t[j], h[j], n_P[g]
+                inputs[_COMMAND * B + i], inputs[_START_TIME * B + i] = command[j], start_time[j]
+                inputs[_START_ANGLE * B + i] = start_angle[j]
+                if subset:
+                    for row in range(_CONSTANT_ROWS):
+                        gathered[row * B + i] = constants[g // B, row * B + g % B]
+            c = gathered if subset else constants[b]
+            split = _rudder(inputs, rate)
             _step(y, z1, k1, k2, k3, k4, c, inputs, _ANGLES, _H1, p)
-            if any_split:
+            if split:
                 _step(z1, z2, k1, k2, k3, k4, c, inputs, _ANGLES + 2, _H2, p)
             for i in range(m):
-                z = z2 if split[b0 + i] else z1
+                z = z2 if inputs[_SPLIT * B + i] != 0.0 else z1
                 for q in range(6):
                     out[q, b0 + i] = z[q * B + i]
 

@@ -25,9 +25,10 @@ import numba
 import numpy as np
 from numba.extending import overload, register_jitable
 
-from mmg import coefficients, dynamics, forces
+from mmg import coefficients, dynamics, forces, rudder
 from mmg.dynamics import MODEL_FUNCTIONS, BodyTerms
 from mmg.coefficients import PARAMETERS
+from mmg.rudder import RUDDER_FUNCTIONS, stage_angles
 
 # one sample's coefficients as a record: field order fixed, so one compiled signature serves all sets
 COEFFICIENT_DTYPE = np.dtype([(name, np.float64) for name in PARAMETERS])
@@ -41,13 +42,13 @@ def _select_scalar(condition, if_true, if_false):
     return impl
 
 
-for _fn in MODEL_FUNCTIONS:
+for _fn in MODEL_FUNCTIONS + RUDDER_FUNCTIONS:
     if _fn is not forces.select:
         register_jitable(_fn)
 
 
 def _source_hash() -> str:
-    modules = (forces, dynamics, coefficients, inspect.getmodule(_source_hash))
+    modules = (forces, dynamics, coefficients, rudder, inspect.getmodule(_source_hash))
     text = "".join(inspect.getsource(m) for m in modules)
     return hashlib.sha256((text + numba.__version__ + np.__version__).encode()).hexdigest()[:16]
 
@@ -111,20 +112,25 @@ with _cache_dir(_CACHE):
         return _advance(y, dt / 6.0, _rk4_sum(k1, k2, k3, k4))
 
     @numba.njit(cache=_CACHE is not None, nogil=True)
-    def rk4_batch(state, h1, h2, split, angles, n_P, p, coefficients, body, out):
+    def rk4_batch(state, t, h, command, start_time, start_angle, rate, rows, n_P, p, coefficients, body, out):
         """RK4 step of every column of ``state`` (6, sample) into ``out``, the GIL released.
 
-        Sample i steps by ``h1[i]``, then (where ``split[i]``) by ``h2[i]``: the two steps of
-        :func:`mmg.integrate.rk4_step_split`. ``angles`` (5, sample): the rudder angle at the
-        stage times t, t + h1/2, t + h1, t + h1 + h2/2, t + h1 + h2.
+        Sample i steps from ``t[i]`` by ``h[i]``, in two steps where its rudder ramp (``command``, ``start_time``,
+        ``start_angle``, ``rate``) reaches its command inside (:func:`mmg.rudder.stage_angles`: the two steps of
+        :func:`mmg.integrate.rk4_step_split`). ``rows`` (empty: all): sample i is the batch's ``rows[i]``, whose
+        ``n_P``, ``coefficients`` and ``body`` it takes.
         """
+        subset = rows.shape[0] > 0
         for i in range(state.shape[1]):
+            g = rows[i] if subset else i
             y = (state[0, i], state[1, i], state[2, i], state[3, i], state[4, i], state[5, i])
-            c = coefficients[i]
-            b = BodyTerms(body[0, i], body[1, i], body[2, i], body[3, i], body[4, i])
-            z = rk4_sample_step(y, h1[i], angles[0, i], angles[1, i], angles[2, i], n_P[i], p, c, b)
-            if split[i]:
-                z = rk4_sample_step(z, h2[i], angles[2, i], angles[3, i], angles[4, i], n_P[i], p, c, b)
+            c = coefficients[g]
+            b = BodyTerms(body[0, g], body[1, g], body[2, g], body[3, g], body[4, g])
+            h1, h2, split, a0, a1, a2, a3, a4 = stage_angles(t[i], h[i], command[i], start_time[i], start_angle[i],
+                                                             rate)
+            z = rk4_sample_step(y, h1, a0, a1, a2, n_P[g], p, c, b)
+            if split:
+                z = rk4_sample_step(z, h2, a2, a3, a4, n_P[g], p, c, b)
             out[0, i], out[1, i], out[2, i], out[3, i], out[4, i], out[5, i] = z
 
 

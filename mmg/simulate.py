@@ -213,13 +213,7 @@ def _shares(n: int, workers: int) -> list[slice]:
     return [slice(int(a), int(b)) for a, b in zip(bounds[:-1], bounds[1:])]
 
 
-def _ramp_corner(rudder: RudderState, t: float, dt: float) -> np.ndarray | None:
-    """Per sample, the time in (t, t + dt) at which the rudder reaches its command (NaN: none in
-    this step); None when no sample has one. The step is split there (:func:`rk4_step_split`)."""
-    corner = rudder.start_time + np.abs(rudder.command - rudder.start_angle) / rudder.rate
-    margin = 1e-6 * dt
-    inside = (corner > t + margin) & (corner < t + dt - margin)
-    return np.where(inside, corner, np.nan) if inside.any() else None
+SAVED_CHUNK = 32  # saved points per chunk of a run's saved states (fewer gave a slower transposition)
 
 
 class _Run:
@@ -243,30 +237,30 @@ class _Run:
             self.reason[no_point] = "no-self-propulsion"
             self.diverged_time[no_point] = 0.0
         self.k, self.t = 0, 0.0
-        self.saved_t = [0.0]
-        self.saved = [self._snapshot()]
+        self.saved_t = []
+        self._chunks = []  # the saved states, SAVED_CHUNK points of (variable, sample) at a time
+        self._save()
         self._closing = False  # the last snapshot is the end-of-run one, off the saving grid
 
-    def _snapshot(self) -> np.ndarray:
-        snap = np.empty((7, self.n))
+    def collect(self, out: np.ndarray) -> None:
+        """The saved states into ``out`` (variable, sample, time), then forgotten."""
+        # chunk by chunk: each (time, variable, sample) chunk is transposed into place by one copy
+        for i, chunk in enumerate(self._chunks):
+            a = i * SAVED_CHUNK
+            b = min(a + SAVED_CHUNK, len(self.saved_t))
+            np.copyto(out[:, :, a:b], chunk[:b - a].transpose(1, 2, 0))
+        self._chunks = None
+
+    def _save(self) -> None:
+        i = len(self.saved_t)
+        if i == len(self._chunks) * SAVED_CHUNK:
+            self._chunks.append(np.empty((SAVED_CHUNK, 7, self.n)))
+        snap = self._chunks[-1][i % SAVED_CHUNK]
         snap[:6] = self.state
         snap[6] = self.rudder.angle(self.t)
         if not self.alive.all():
             snap[:, ~self.alive] = np.nan
-        return snap
-
-    def collect(self, out: np.ndarray) -> None:
-        """The saved states into ``out`` (variable, sample, time), then forgotten."""
-        # a block of samples at a time: the (variable, sample) snapshots are transposed to
-        # (variable, sample, time) in pieces that stay in cache
-        for a in range(0, self.n, 1024):
-            b = min(a + 1024, self.n)
-            np.stack([s[:, a:b] for s in self.saved], axis=-1, out=out[:, a:b])
-        self.saved = None
-
-    def _save(self) -> None:
         self.saved_t.append(self.t)
-        self.saved.append(self._snapshot())
 
     def _through_event(self, rows: np.ndarray, t: float, t_new: float, g0, g1, new: np.ndarray) -> None:
         """Redo the step [t, t_new] of the samples ``rows``, whose event fired inside it: locate the
@@ -283,7 +277,7 @@ class _Run:
         t_event = crossing_time(t, t_new - t, g0[rows], g1[rows], slope0, slope1)
         part = self.rk4.subset(rows)
         h = t_event - t
-        y_event = part.step(t, y0, h, before, _ramp_corner(before, t, h))
+        y_event = part.step(t, y0, h, before)
         if slope0 is not None:
             # one Newton step on the event of the partial step itself: the interpolant's error, and
             # that of a slope that leaves out a term (an event with a yaw-rate lead), drop out
@@ -292,7 +286,7 @@ class _Run:
                 better = np.clip(t_event - g_event / slope, t, t_new)
             t_event = np.where(np.isfinite(better), better, t_event)
             h = t_event - t
-            y_event = part.step(t, y0, h, before, _ramp_corner(before, t, h))
+            y_event = part.step(t, y0, h, before)
         hit = np.zeros(self.n, dtype=bool)
         hit[rows] = True
         times = np.full(self.n, t_new)
@@ -302,20 +296,19 @@ class _Run:
         m.on_event(times, at_event, rudder, hit)
         after = rudder.take(rows)
         h = t_new - t_event
-        new[:, rows] = part.step(t_event, y_event, h, after, _ramp_corner(after, t_event, h))
+        new[:, rows] = part.step(t_event, y_event, h, after)
 
     def run(self, until: int | None = None, progress=None) -> None:
         """Step until every sample is done or diverged, or (``until``) to that step whatever they are."""
         if self._closing:
             self.saved_t.pop()
-            self.saved.pop()
             self._closing = False
         m, rudder, dt = self.m, self.rudder, self.dt
         with np.errstate(all="ignore"):
             for k in range(self.k + 1, (self.n_steps if until is None else until) + 1):
                 t = self.t
                 g0 = m.event(t, self.state, rudder)
-                new = self.rk4.step(t, self.state, dt, rudder, _ramp_corner(rudder, t, dt))
+                new = self.rk4.step(t, self.state, dt, rudder)
                 t_new = k * dt
                 if g0 is not None:
                     g1 = m.event(t_new, new, rudder)

@@ -13,7 +13,10 @@ STATE = ("u", "v", "r", "x", "y", "psi", "delta")
 
 
 def _vectorised(fn, n_args):
+    """``fn`` in a compiled loop, compiled as the kernel compiles it (its flags: FMA contraction included)."""
     import numba
+
+    from mmg.numba_block import FLAGS
 
     if n_args == 1:
         def loop(x, _, out):
@@ -23,7 +26,7 @@ def _vectorised(fn, n_args):
         def loop(y, x, out):
             for i in range(x.size):
                 out[i] = fn(y[i], x[i])
-    jitted = numba.njit(error_model="numpy")(loop)
+    jitted = numba.njit(**FLAGS)(loop)
     return lambda *a: (jitted(*a, out := np.empty(a[0].size)), out)[1]
 
 
@@ -99,3 +102,54 @@ def test_block_kernel_sample_alone_is_the_sample_in_a_batch(l7, monkeypatch):
         n = alone.sizes["time"]
         for name in STATE:
             np.testing.assert_array_equal(alone[name].values[0], batch[name].values[i, :n], err_msg=f"{name} {i}")
+
+
+@pytest.mark.parametrize("form", ["block", "scalar"])
+def test_a_subset_is_its_samples_laid_out_alone(l7, form, monkeypatch):
+    """An event's partial steps run on ``subset(rows)``, which gathers the rows' constants inside the kernel: the
+    same bits as a stepper built for those samples alone, rudder ramps with corners inside the step included."""
+    import math
+
+    from mmg.forces import self_propulsion_rps
+    from mmg.rudder import RudderState
+
+    monkeypatch.setattr(backends.NumbaStepper, "form", form)
+    coef = _perturbed(l7, 150, seed=11)
+    p = l7.particulars
+    n_P = self_propulsion_rps(p, coef.columns())
+    rng = np.random.default_rng(2)
+    state = np.vstack([p.U0 * (1 + 0.1 * rng.standard_normal(150)), 0.05 * rng.standard_normal((2, 150)),
+                       rng.standard_normal((3, 150))])
+    rudder = RudderState.at_rest(150, math.radians(35.0), math.radians(p.rudder_rate_deg_s))
+    rudder.start_time = rng.uniform(0.0, 10.0, 150)  # corners between t and t + dt for some samples
+    t, dt = 12.0, rng.uniform(1.0, 3.0, 150)
+    rows = np.array([149, 3, 64, 65, 0, 127, 128, 3])  # across blocks, out of order, one twice
+    whole = backends.NumbaStepper(p, coef, n_P)
+    part = whole.subset(rows)
+    alone = backends.NumbaStepper(p, coef.select(rows), n_P[rows])
+    split = np.isfinite(rudder.take(rows).corner(t, dt[rows]))
+    assert 0 < split.sum() < rows.size
+    ours = part.step(t, state[:, rows], dt[rows], rudder.take(rows))
+    np.testing.assert_array_equal(ours, alone.step(t, state[:, rows], dt[rows], rudder.take(rows)))
+    np.testing.assert_array_equal(part.subset(np.array([2, 0])).step(t, state[:, rows[[2, 0]]], dt[rows[[2, 0]]],
+                                                                       rudder.take(rows[[2, 0]])), ours[:, [2, 0]])
+    np.testing.assert_array_equal(ours, whole.step(t, state, dt, rudder)[:, rows])
+
+
+def test_the_ramp_reaches_its_command_at_the_steering_gears_rate():
+    """The rudder law of every backend (mmg/rudder.py): 2.32 deg/s from 5 deg at t = 1 s towards -35 deg reaches it at
+    t = 1 + 40 / 2.32 s; a step across that corner is split there, one ending on it is not."""
+    import math
+
+    from mmg.rudder import ramp_angle, stage_angles
+
+    rate, start, command = math.radians(2.32), math.radians(5.0), math.radians(-35.0)
+    corner = 1.0 + 40.0 / 2.32
+    t = np.array([0.0, 1.0, 6.0, corner, 30.0])
+    expected = np.radians([5.0, 5.0, 5.0 - 2.32 * 5.0, -35.0, -35.0])
+    np.testing.assert_allclose(ramp_angle(t, command, 1.0, start, rate), expected, rtol=0, atol=1e-14)
+    h1, h2, inside, *angles = stage_angles(np.array([15.0, corner - 4.0]), 4.0, command, 1.0, start, rate)
+    assert inside.tolist() == [True, False]
+    np.testing.assert_allclose([h1[0], h2[0], h1[1], h2[1]], [corner - 15.0, 19.0 - corner, 4.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(np.array(angles)[:, 0], np.radians(
+        [5.0 - 2.32 * 14.0, 5.0 - 2.32 * (14.0 + (corner - 15.0) / 2), -35.0, -35.0, -35.0]), rtol=0, atol=1e-14)
