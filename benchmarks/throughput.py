@@ -603,7 +603,7 @@ def usable_cores() -> int:
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
 
 
-def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=5, shipmmg_repeats=20, perturb=0.0, seed=0,
+def run_benchmark(sizes=SIZES, repeats_small=5, repeats_large=9, shipmmg_repeats=20, perturb=0.0, seed=0,
                   log=lambda msg: None, step=FAST_STEP, backend="auto", backends_table=True) -> dict:
     from mmg.adaptive import Adaptive
     from mmg.backends import available_backends, resolve_backend
@@ -924,7 +924,8 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true", help="print one JSON object instead of a table")
     ap.add_argument("--sizes", default=",".join(map(str, SIZES)), help="batch sizes, comma-separated (default 1,100,10000)")
     ap.add_argument("--repeats", type=int, default=5, help="runs per batch size up to 1000 samples (best is kept)")
-    ap.add_argument("--repeats-large", type=int, default=5, help="runs per batch size above 1000 samples")
+    ap.add_argument("--repeats-large", type=int, default=9,
+                    help="runs per batch size above 1000 samples (default 9: one call on the shared 2-core VM varies 2-3x)")
     ap.add_argument("--shipmmg-repeats", type=int, default=20, help="shipmmg runs per setting (best is kept)")
     ap.add_argument("--perturb", type=float, default=0.0,
                     help="relative sd of seeded normal perturbations of every coefficient (default 0: identical copies)")

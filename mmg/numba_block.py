@@ -9,8 +9,9 @@ as written, and so do the rudder's (:data:`mmg.rudder.RUDDER_FUNCTIONS`): copies
 (as the torch backend does) to a namespace whose sin, cos, exp and arctan2 are the branch-free functions below (pip's
 llvmlite has no vector math library), and ``c["R0"]`` a field of a named tuple of the sample's coefficients. Those
 functions are within 2 ulp of the C library's (tests/test_backends.py, compiled as here), and the kernel lets LLVM
-fuse multiplies and adds (:data:`FLAGS`), so trajectories agree with the one-sample kernel to rounding (within 2.3e-13 of each variable's scale over zig-zags with
-a 5 % coefficient spread), not bit for bit; a sample's result never depends on the other samples of its block.
+fuse multiplies and adds (:data:`FLAGS`), so trajectories agree with the one-sample kernel to rounding (within 2.3e-13
+of each variable's scale over zig-zags with a 5 % coefficient spread), not bit for bit; a sample's result never
+depends on the other samples of its block.
 """
 
 from __future__ import annotations

@@ -326,7 +326,7 @@ class _Run:
                     self.reason[bad & finite & (speed >= self.u_floor)] = "yaw-runaway"
                     self.diverged_time[bad] = t_new
                     alive &= ~bad
-                self.state = state = np.where(alive, new, self.state)
+                self.state = state = new if alive.all() else np.where(alive, new, self.state)
                 self.k, self.t = k, t_new
                 if k % self.save_every == 0 or k == self.n_steps:
                     self._save()
