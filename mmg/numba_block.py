@@ -8,10 +8,9 @@ see that its iterations are independent). The model is not restated: :data:`mmg.
 as written, and so do the rudder's (:data:`mmg.rudder.RUDDER_FUNCTIONS`): copies of their code with ``np`` rebound
 (as the torch backend does) to a namespace whose sin, cos, exp and arctan2 are the branch-free functions below (pip's
 llvmlite has no vector math library), and ``c["R0"]`` a field of a named tuple of the sample's coefficients. Those
-functions are within 2 ulp of the C library's (tests/test_backends.py, compiled as here), and the kernel lets LLVM
-fuse multiplies and adds (:data:`FLAGS`), so trajectories agree with the one-sample kernel to rounding (within 2.3e-13
-of each variable's scale over zig-zags with a 5 % coefficient spread), not bit for bit; a sample's result never
-depends on the other samples of its block.
+functions are within 2 ulp of the C library's (tests/test_backends.py), so trajectories agree with the one-sample
+kernel to rounding (within 2.3e-13 of each variable's scale over zig-zags with a 5 % coefficient spread), not bit for
+bit; a sample's result never depends on the other samples of its block, nor on where its arrays lie (:data:`FLAGS`).
 """
 
 from __future__ import annotations
@@ -67,11 +66,11 @@ _C = tuple(float(Fraction((-1) ** n, math.factorial(2 * n))) for n in range(2, 1
 _E = tuple(float(Fraction(1, math.factorial(n))) for n in range(2, 14))
 _A = tuple(float(Fraction((-1) ** n, 2 * n + 1)) for n in range(1, 21))
 
-# Every function here is compiled with these flags (the inlined ones with their caller's): numpy's error model (no
-# ZeroDivisionError checks) and ``contract``, which lets LLVM fuse a multiply and an add into one FMA (one rounding in
-# place of two; no other fast-math assumption: NaN, infinities and signed zeros keep their IEEE meaning). It makes the
-# kernel 18-20 % faster; a sample's result still never depends on its block (tests/test_backends.py).
-FLAGS = {"error_model": "numpy", "fastmath": {"contract"}}
+# Every function here is compiled with these flags (the inlined ones with their caller's). Numpy's error model only:
+# no fast-math flag, not even ``contract`` (FMA), which made the kernel 18-20 % faster but its bits depend on memory
+# addresses: LLVM guards a vectorised loop with run-time overlap checks of its arrays and falls back to a scalar loop,
+# and the two fused differently (3 of 90 repeats of one 775-sample zig-zag on 1-3 threads differed by an ulp; without it, 0 of 90).
+FLAGS = {"error_model": "numpy"}
 inline = numba.njit(inline="always", **FLAGS)  # inlined into the block loop
 
 

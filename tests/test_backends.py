@@ -13,7 +13,7 @@ STATE = ("u", "v", "r", "x", "y", "psi", "delta")
 
 
 def _vectorised(fn, n_args):
-    """``fn`` in a compiled loop, compiled as the kernel compiles it (its flags: FMA contraction included)."""
+    """``fn`` in a compiled loop, compiled with the kernel's flags (:data:`mmg.numba_block.FLAGS`)."""
     import numba
 
     from mmg.numba_block import FLAGS
@@ -153,3 +153,16 @@ def test_the_ramp_reaches_its_command_at_the_steering_gears_rate():
     np.testing.assert_allclose([h1[0], h2[0], h1[1], h2[1]], [corner - 15.0, 19.0 - corner, 4.0, 0.0], atol=1e-12)
     np.testing.assert_allclose(np.array(angles)[:, 0], np.radians(
         [5.0 - 2.32 * 14.0, 5.0 - 2.32 * (14.0 + (corner - 15.0) / 2), -35.0, -35.0, -35.0]), rtol=0, atol=1e-14)
+
+
+def test_the_same_batch_gives_the_same_bits_every_time(l7):
+    """Repeats of one batch are bit-identical. With FMA contraction (``fastmath={"contract"}``) they were not: the
+    vectoriser's run-time overlap checks of the scratch arrays chose a vector or a scalar loop, which fused
+    differently, and this test failed in 4 runs of 4."""
+    coef = _perturbed(l7, 3 * 256 + 7, seed=2)
+    man = ZigZag(20.0, 20.0)
+    first = simulate(l7, coef, man, execution=Execution("numba", threads=1))
+    for k in range(40):
+        again = simulate(l7, coef, man, execution=Execution("numba", threads=1 + k % 2))
+        for name in STATE:
+            np.testing.assert_array_equal(again[name].values, first[name].values, err_msg=f"{name}, repeat {k}")
