@@ -46,8 +46,12 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:  # imported where a Dataset is built: `mmguq --help` needs no xarray (a third of a second)
+    import xarray as xr
 
 from mmg.trajectory import earth_velocities
 
@@ -348,6 +352,8 @@ def _dataset(traj: xr.Dataset, run: _Run, variables: dict, coords: dict | None =
         mask = run.diverged.reshape((-1,) + (1,) * (values.ndim - 1))
         data[name] = (dims, np.where(mask, np.nan, values), {"units": units, "long_name": long_name})
     keep = ("ship", "Lpp", "U0", "manoeuvre", "rudder_angle_deg", "heading_angle_deg", "first_rudder", "source")
+    import xarray as xr
+
     ds = xr.Dataset(data, coords={"sample": traj["sample"], **(coords or {})})
     ds.attrs = {"Conventions": "CF-1.8", **{k: traj.attrs[k] for k in keep if k in traj.attrs}, **attrs}
     ds["diverged"] = ("sample", run.diverged, {"long_name": "sample diverged (its indices are NaN)"})
@@ -505,6 +511,8 @@ def spiral_indices(traj: xr.Dataset, settle_fraction: float = 0.8) -> xr.Dataset
         zero = np.where(flips.any(axis=1), a0 + (a1 - a0) * s0 / np.where(s0 != s1, s0 - s1, 1.0), np.nan)
         width = width + branch_sign * zero
     width = np.abs(np.nan_to_num(width))
+    import xarray as xr
+
     return xr.Dataset(
         {
             "rudder_deg": ("step", rudders, {"units": "deg", "long_name": "rudder angle of the step"}),
@@ -543,6 +551,8 @@ def pullout_indices(traj: xr.Dataset, tail_fraction: float = 0.1) -> xr.Dataset:
     count = tail.sum(axis=1)
     with np.errstate(invalid="ignore", divide="ignore"):
         residual = np.where(count > 0, _row_sum(np.where(tail, r_prime, 0.0)) / count, np.nan)
+    import xarray as xr
+
     return xr.Dataset(
         {
             "r_prime_at_release": ("sample", at_release, {"units": "1", "long_name": "r Lpp/U when the rudder is back amidships"}),

@@ -24,8 +24,12 @@ Attributes: ``ship``, ``Lpp`` [m], ``U0`` [m/s] (approach speed), ``manoeuvre`` 
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:  # imported where a Dataset is built: `mmguq --help` needs no xarray (a third of a second)
+    import xarray as xr
 
 VARIABLES = {
     "u": ("m s-1", "surge velocity"),
@@ -65,6 +69,8 @@ def make_trajectory(
         diverged_time = np.full(n, np.nan)
     if diverged_reason is None:
         diverged_reason = np.full(n, "", dtype=object)
+    import xarray as xr
+
     ds = xr.Dataset(
         arrays,
         coords={

@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-import xarray as xr
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 from mmg.ittc import _approach_frame, _approach_speed, _dataset, _Run, _turn_direction, execute_time
 from mmg.manoeuvres import Manoeuvre, Option, _check_angle

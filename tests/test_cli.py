@@ -90,3 +90,16 @@ def test_sobol_and_montecarlo_commands_write_their_results(capsys, tmp_path):
     assert code == 0
     m = xr.open_dataset(mc).sel(output="tactical_diameter_lpp")
     assert float(m.interval_95_low) < float(m["mean"]) < float(m.interval_95_high)
+
+
+def test_help_imports_no_heavy_library():
+    """`mmguq --help` builds every subcommand's options (the manoeuvre registry included) without importing xarray,
+    pandas, scipy, scikit-learn, torch, Numba or matplotlib (each costs a tenth of a second to a second)."""
+    import subprocess
+    import sys
+
+    heavy = ("xarray", "pandas", "scipy", "sklearn", "torch", "numba", "matplotlib")
+    code = ("import sys\nfrom reports.cli import main\ntry:\n    main(['--help'])\nexcept SystemExit:\n    pass\n"
+            f"print('imported:', ','.join(m for m in {heavy!r} if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.splitlines()[-1] == "imported: ", out.splitlines()[-1]
