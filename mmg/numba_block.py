@@ -69,7 +69,8 @@ _A = tuple(float(Fraction((-1) ** n, 2 * n + 1)) for n in range(1, 21))
 # Every function here is compiled with these flags (the inlined ones with their caller's). Numpy's error model only:
 # no fast-math flag, not even ``contract`` (FMA), which made the kernel 18-20 % faster but its bits depend on memory
 # addresses: LLVM guards a vectorised loop with run-time overlap checks of its arrays and falls back to a scalar loop,
-# and the two fused differently (3 of 90 repeats of one 775-sample zig-zag on 1-3 threads differed by an ulp; without it, 0 of 90).
+# and the two fused differently (3 of 90 repeats of one 775-sample zig-zag on 1-3 threads differed by an ulp;
+# without it, 0 of 150).
 FLAGS = {"error_model": "numpy"}
 inline = numba.njit(inline="always", **FLAGS)  # inlined into the block loop
 
