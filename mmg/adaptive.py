@@ -14,7 +14,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from mmg.dynamics import VectorField
-from mmg.manoeuvres import RudderState
+from mmg.rudder import RudderState, corner_time
 from mmg.simulate import Problem
 from mmg.trajectory import make_trajectory
 
@@ -61,7 +61,7 @@ class Adaptive:
         ts, ys = [np.array([t])], [y[:, None]]
         while t < t_end:
             # The end of the rudder ramp is a corner of delta(t): stop there so no step crosses it.
-            ramp_end = rudder.start_time[0] + abs(rudder.command[0] - rudder.start_angle[0]) / rudder.rate
+            ramp_end = float(corner_time(rudder.command[0], rudder.start_time[0], rudder.start_angle[0], rudder.rate))
             stop = min(t_end, ramp_end) if ramp_end > t + 1e-12 else t_end
             grid = np.arange(math.floor(t / save_interval) + 1, math.ceil(stop / save_interval)) * save_interval
             grid = np.append(grid[(grid > t) & (grid < stop)], stop)

@@ -29,6 +29,7 @@ import numpy as np
 
 from mmg.ittc import STEADY_RUN_DEG, turning_indices, zigzag_indices
 from mmg.rudder import RudderState
+from mmg.trajectory import VARIABLES
 
 SIDES = ("starboard", "port")
 TURNING_OUTPUTS = (
@@ -292,7 +293,7 @@ class Turning(Manoeuvre):
         first = np.where(reached.any(axis=1), reached.argmax(axis=1), change.shape[1])
         after = np.arange(change.shape[1])[None, :] > first[:, None]
         cut = traj.copy()
-        for name in ("u", "v", "r", "x", "y", "psi", "delta", "n_P"):
+        for name in VARIABLES:
             da = traj[name].transpose("sample", "time")
             cut[name] = da.copy(data=np.where(after, np.nan, da.values))
         return cut

@@ -2,9 +2,10 @@
 
 The rudder angle is then an exact function of time, so the integrator evaluates it at every stage of a step, and
 the ramp's corner (where it reaches the command) is a kink a step is split at. :func:`ramp_angle`,
-:func:`ramp_corner` and :func:`stage_angles` are written once, with numpy's names, for every backend: numpy runs
-them on arrays (:class:`RudderState`), and the compiled kernels (:mod:`mmg.numba_kernels`, :mod:`mmg.numba_block`)
-run the same source on one sample's numbers, as they run the force model.
+:func:`corner_time`, :func:`ramp_corner` and :func:`stage_angles` are written once, with numpy's names, for every
+backend: numpy runs them on arrays (:class:`RudderState`, the adaptive solver's breakpoints), and the compiled
+kernels (:mod:`mmg.numba_kernels`, :mod:`mmg.numba_block`) run the same source on one sample's numbers, as they run
+the force model.
 """
 
 from __future__ import annotations
@@ -22,10 +23,15 @@ def ramp_angle(t, command, start_time, start_angle, rate):
     return start_angle + np.minimum(np.maximum(command - start_angle, -reach), reach)
 
 
+def corner_time(command, start_time, start_angle, rate):
+    """The time [s] the ramp reaches its command (the corner of the rudder angle, a kink no step may cross)."""
+    return start_time + np.abs(command - start_angle) / rate
+
+
 def ramp_corner(t, h, command, start_time, start_angle, rate):
     """``(inside, corner)``: the time the ramp reaches its command, and whether that lies inside the step from t to
     t + h by more than 1e-6 h (a corner on a step's end needs no split)."""
-    corner = start_time + np.abs(command - start_angle) / rate
+    corner = corner_time(command, start_time, start_angle, rate)
     margin = 1e-6 * h
     return (corner > t + margin) & (corner < t + h - margin), corner
 
@@ -45,7 +51,7 @@ def stage_angles(t, h, command, start_time, start_angle, rate):
             ramp_angle(t2 + h2, command, start_time, start_angle, rate))
 
 
-RUDDER_FUNCTIONS = (ramp_angle, ramp_corner, stage_angles)
+RUDDER_FUNCTIONS = (ramp_angle, corner_time, ramp_corner, stage_angles)
 """What the compiled kernels compile of this module (with :data:`mmg.dynamics.MODEL_FUNCTIONS`)."""
 
 
