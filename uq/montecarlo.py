@@ -138,6 +138,7 @@ def run_montecarlo(
     simulated value); ``band_contents`` says what each output's band holds (``model_form``: the model form the space
     was built with)."""
     ship = load_ship(ship) if isinstance(ship, str) else ship
+    options.start_early()  # the pool's forkserver imports while the nominal run sets the time grid
     model = model_form_model(manoeuvre_model(ship, manoeuvre, outputs, series, n_times, environment=environment), space)
     ds = montecarlo_campaign(model, space, n, seed, percentiles=percentiles, keep_samples=keep_samples,
                              max_failed=max_failed, options=options, name=f"montecarlo-{manoeuvre.key}",

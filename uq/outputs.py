@@ -7,7 +7,7 @@
   diameter [Lpp], speed ratio, times to 90 and 180 deg [s]; a zig-zag's overshoots 1..K [deg]
   (``overshoot_1_deg`` ...) and their times [s], reversal times 1..K+1 [s], time to check and period [s];
 - optionally time series on a fixed grid: heading ``psi_deg``, yaw rate ``r_deg_s``, position
-  ``x_m``, ``y_m`` (linear interpolation of the saved trajectory).
+  ``x_m``, ``y_m`` (cubic Hermite interpolation of the saved trajectory, :func:`series_on_grid`).
 
 Each sample's outputs depend on that sample alone, not on the batch it ran in: a turning sample's
 indices use its trajectory up to its own stopping heading (the batch runs on until its slowest
@@ -26,15 +26,14 @@ import xarray as xr
 from mmg.coefficients import Coefficients
 from mmg.environment import Environment
 from mmg.indices.columns import index_column
-from mmg.indices.signal import hermite
 from mmg.manoeuvres.base import Manoeuvre, RunAtLeast
 from mmg.manoeuvres.turning import TURNING_OUTPUTS  # noqa: F401 (TURNING_OUTPUTS: for users)
-from mmg.model.dynamics import yaw_accelerations
 from mmg.ship import Ship
+from mmg.simulation.backends import yaw_accelerations
 from mmg.simulation.environment_terms import resolve
 from mmg.simulation.rk4 import RK4
 from mmg.simulation.simulate import DEFAULT_SAVE_INTERVAL, Execution, simulate
-from mmg.trajectory import earth_velocities
+from mmg.trajectory import earth_velocity_components
 
 # name: (trajectory variable, factor to the output unit, units, long name)
 SERIES = {
@@ -54,36 +53,65 @@ def available_outputs(manoeuvre: Manoeuvre) -> tuple[str, ...]:
     return tuple(manoeuvre.outputs)
 
 
-def _rates(traj: xr.Dataset, variable: str, t: np.ndarray, values: np.ndarray) -> np.ndarray:
-    """d(variable)/dt at the saved times, ``(sample, time)``: psi, x, y from the state (dpsi/dt = r,
-    Y&Y eq. 1 kinematics), r from ``traj["r_rate"]`` where present (:func:`yaw_accelerations`);
-    otherwise second-order finite differences on the saved grid."""
-    if variable == "r" and "r_rate" in traj:
-        return traj["r_rate"].transpose("sample", "time").values
-    if variable == "psi":
-        return traj["r"].transpose("sample", "time").values
-    if variable in ("x", "y"):
-        dx, dy = earth_velocities(traj)
-        return (dx if variable == "x" else dy).transpose("sample", "time").values
-    return np.gradient(values, t, axis=1) if t.size > 2 else np.gradient(values, t, axis=1, edge_order=1)
+def _rates(traj: xr.Dataset, names, t: np.ndarray, raw: dict) -> dict:
+    """d(variable)/dt at the saved times, ``(sample, time)``, of each trajectory variable of the series ``names``:
+    psi, x, y from the state (dpsi/dt = r; dx/dt, dy/dt by Y&Y eq. 1 kinematics, once for both), r from
+    ``traj["r_rate"]`` where present (:func:`mmg.simulation.backends.yaw_accelerations`); otherwise second-order
+    finite differences on the saved grid."""
+    variables = {SERIES[name][0] for name in names}
+    out = {}
+    if variables & {"x", "y"}:
+        u, v, psi = (traj[k].transpose("sample", "time").values for k in ("u", "v", "psi"))
+        dx, dy = earth_velocity_components(u, v, psi)
+        if "current_x" in traj:  # u, v are then relative to the water
+            dx, dy = dx + traj["current_x"].values[:, None], dy + traj["current_y"].values[:, None]
+        out["x"], out["y"] = dx, dy
+    for variable in variables - {"x", "y"}:
+        if variable == "r" and "r_rate" in traj:
+            out[variable] = traj["r_rate"].transpose("sample", "time").values
+        elif variable == "psi":
+            out[variable] = traj["r"].transpose("sample", "time").values
+        else:
+            out[variable] = np.gradient(raw[variable], t, axis=1, edge_order=2 if t.size > 2 else 1)
+    return out
+
+
+def series_on_grid(traj: xr.Dataset, names, time: np.ndarray) -> dict[str, np.ndarray]:
+    """``SERIES[name]`` of every sample at ``time`` [s] for each of ``names``, ``(sample, time)``; NaN beyond a run's end.
+
+    Cubic Hermite (:func:`mmg.indices.signal.hermite`'s sums, its basis taken once for every series) between saved
+    points, with the rates of :func:`_rates` (so the RK4 step's coarse saving costs the series little: at 0.3 Lpp/U0
+    the 20/20 heading is within 0.016 deg of a fine solution where a straight line between the points is 0.27 deg
+    off); a straight line where a rate is not finite.
+    """
+    t = np.asarray(traj["time"].values, dtype=float)
+    time = np.asarray(time, dtype=float)
+    raw = {SERIES[name][0]: traj[SERIES[name][0]].transpose("sample", "time").values for name in names}
+    i = np.clip(np.searchsorted(t, time, side="right") - 1, 0, t.size - 2)
+    t0, h = t[i], t[i + 1] - t[i]
+    s = (time - t0) / h
+    s2, s3 = s * s, s * s * s
+    basis = (2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, 3 * s2 - 2 * s3, (s3 - s2) * h)
+    inside = (time >= t[0]) & (time <= t[-1])
+    out = {}
+    with np.errstate(invalid="ignore"):
+        rates = _rates(traj, names, t, raw)
+        for name in names:
+            variable, factor, _, _ = SERIES[name]
+            values, rate = raw[variable], rates[variable]
+            if factor != 1.0:
+                values, rate = values * factor, rate * factor
+            f0, f1, d0, d1 = values[:, i], values[:, i + 1], rate[:, i], rate[:, i + 1]
+            series = basis[0] * f0 + basis[1] * d0 + basis[2] * f1 + basis[3] * d1
+            if not np.isfinite(rate).all():  # a straight line where a slope is not finite
+                series = np.where(np.isfinite(d0) & np.isfinite(d1), series, f0 + s * (f1 - f0))
+            out[name] = series if inside.all() else np.where(inside, series, np.nan)
+    return out
 
 
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:
-    """``SERIES[name]`` of every sample at ``time`` [s], ``(sample, time)``; NaN beyond a run's end.
-
-    Cubic Hermite (:func:`mmg.indices.signal.hermite`) between saved points, with the rates of :func:`_rates` (so the
-    RK4 step's coarse saving costs the series little: at 0.3 Lpp/U0 the 20/20 heading is within 0.016 deg of a
-    fine solution where a straight line between the points is 0.27 deg off); a straight line where a rate is not finite.
-    """
-    variable, factor, _, _ = SERIES[name]
-    t = np.asarray(traj["time"].values, dtype=float)
-    raw = traj[variable].transpose("sample", "time").values
-    values = raw * factor
-    i = np.clip(np.searchsorted(t, time, side="right") - 1, 0, t.size - 2)
-    with np.errstate(invalid="ignore"):
-        rate = _rates(traj, variable, t, raw) * factor
-        out = hermite(t[i], t[i + 1], values[:, i], values[:, i + 1], rate[:, i], rate[:, i + 1], time)
-    return np.where((time >= t[0]) & (time <= t[-1]), out, np.nan)
+    """``SERIES[name]`` of every sample at ``time`` [s], ``(sample, time)``: :func:`series_on_grid` of one series."""
+    return series_on_grid(traj, (name,), time)[name]
 
 
 @dataclass(frozen=True, eq=False)
@@ -145,9 +173,9 @@ class ManoeuvreModel:
         if "r_deg_s" in self.series:
             run = resolve(self.environment, self.ship, coefficients)
             traj["r_rate"] = (("sample", "time"), yaw_accelerations(traj, self.ship, run.coefficients, run.wind))
-        for name in self.series:
+        for name, values in series_on_grid(traj, self.series, grid).items():
             _, _, units, long_name = SERIES[name]
-            data[name] = (("sample", "time"), interpolate_series(traj, name, grid), {"units": units, "long_name": long_name})
+            data[name] = (("sample", "time"), values, {"units": units, "long_name": long_name})
         coords = {"sample": np.arange(coefficients.n_samples)}
         if self.series:
             coords["time"] = ("time", grid, {"units": "s", "long_name": "time since the start of the run"})

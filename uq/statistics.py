@@ -18,11 +18,13 @@ import json
 import math
 import re
 import warnings
+from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 import xarray as xr
 
 from uq.campaign.streaming import StreamSeries
+from uq.campaign.workers import available_cores
 from mmg.intervals import MIN_SAMPLES_95, percentile_interval
 
 PERCENTILES = (2.5, 5.0, 25.0, 50.0, 75.0, 95.0, 97.5)
@@ -152,17 +154,27 @@ def _series_statistics(ds: xr.Dataset, samples: xr.Dataset, series: list[str], p
                        sizes: np.ndarray | None) -> xr.Dataset:
     """Per time series: percentile bands over the kept samples at each time, mean and variance against time over
     every sample, and (``sizes``) the 95 % band's mean width from the first N kept samples."""
-    bands, means, variances, valid, widths = [], [], [], [], []
-    for v in series:
+    def percentiles_of(v):  # numpy's partitions release the GIL: the series side by side on threads
         kept = np.ascontiguousarray(samples[v].values.T)  # (time, sample): each time's samples contiguous
+        band = row_percentiles(kept, percentiles)
+        q = [float(p) for p in percentiles]
+        whole = (band[q.index(2.5)], band[q.index(97.5)]) if 2.5 in q and 97.5 in q else None  # the same numbers
+        if sizes is None:
+            return band, None
+        return band, [_band_width(kept[:, :k], whole if k == kept.shape[1] else None) if k <= kept.shape[1] else np.nan
+                      for k in sizes]
+
+    with ThreadPoolExecutor(max(1, min(len(series), available_cores()))) as threads:
+        results = list(threads.map(percentiles_of, series))
+    bands = [band for band, _ in results]
+    widths = [width for _, width in results]
+    means, variances, valid = [], [], []
+    for v in series:
         count, m2 = samples[f"{v}_count"].values, samples[f"{v}_m2"].values
         valid.append(count.astype(int))
-        bands.append(row_percentiles(kept, percentiles))
         means.append(samples[f"{v}_mean"].values)
         with np.errstate(invalid="ignore", divide="ignore"):
             variances.append(np.where(count > 1, m2 / (count - 1), np.nan))
-        if sizes is not None:
-            widths.append([_band_width(kept[:, :k]) if k <= kept.shape[1] else np.nan for k in sizes])
     ds = ds.assign_coords(series=series, time=samples["time"])
     ds["series_units"] = ("series", [samples[v].attrs.get("units", "") for v in series])
     n_band = samples[series[0]].shape[0]
@@ -178,9 +190,10 @@ def _series_statistics(ds: xr.Dataset, samples: xr.Dataset, series: list[str], p
     return ds
 
 
-def _band_width(x: np.ndarray) -> float:
-    """Mean over time of the 95 % band's width of ``x`` (time, sample); NaN at times with fewer than 40 valid."""
-    low, high = row_percentiles(x, [2.5, 97.5])
+def _band_width(x: np.ndarray, band=None) -> float:
+    """Mean over time of the 95 % band's width of ``x`` (time, sample); NaN at times with fewer than 40 valid.
+    ``band``: its 2.5 and 97.5 percentiles where they are known."""
+    low, high = row_percentiles(x, [2.5, 97.5]) if band is None else band
     enough = (~np.isnan(x)).sum(axis=1) >= MIN_SAMPLES_95
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)  # a time where every sample diverged

@@ -105,3 +105,19 @@ def default_threads() -> int:
     if threading.current_thread() is not threading.main_thread() or multiprocessing.parent_process() is not None:
         return 1
     return len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+
+
+def yaw_accelerations(traj, ship, coefficients, wind=None, backend: str = "auto") -> np.ndarray:
+    """dr/dt [rad/s^2] at a trajectory's saved states, ``(sample, time)``, on ``backend`` (:func:`resolve_backend`):
+    Numba's compiled first stage (:meth:`NumbaStepper.yaw_accelerations`) or
+    :func:`mmg.model.dynamics.yaw_accelerations` (numpy; torch's too: one evaluation over the saved states is not
+    worth a device), the same numbers to rounding. ``coefficients`` and ``wind`` as the batch ran
+    (:func:`mmg.simulation.environment_terms.resolve`)."""
+    from mmg.model.dynamics import yaw_accelerations as numpy_yaw_accelerations
+
+    if resolve_backend(backend) != "numba":
+        return numpy_yaw_accelerations(traj, ship, coefficients, wind)
+    n = coefficients.n_samples
+    compiled = NumbaStepper(ship.particulars, coefficients, np.ones(n), wind=wind)
+    return compiled.yaw_accelerations(*(traj[k].transpose("sample", "time").values
+                                        for k in ("u", "v", "r", "psi", "delta", "n_P")))

@@ -47,16 +47,19 @@ def numba_available() -> bool:
     return True
 
 
-def _dispatcher(kernel: str):
+def _dispatchers(kernel: str):
     from mmg.simulation import numba_block, numba_kernels
 
-    return numba_block.rk4_blocks if kernel == "block" else numba_kernels.rk4_batch
+    return (numba_block.rk4_blocks, numba_block.yaw_rate_blocks) if kernel == "block" else (numba_kernels.rk4_batch,)
 
 
 def kernel_ready(kernel: str = "block") -> bool:
-    """Whether ``kernel`` is compiled in this process, or cached on disk for this model's source (its first call
-    loads it)."""
-    dispatcher = _dispatcher(kernel)
+    """Whether ``kernel`` (the block kernel: its step and its yaw accelerations) is compiled in this process, or
+    cached on disk for this model's source (its first call loads it)."""
+    return all(_ready(dispatcher) for dispatcher in _dispatchers(kernel))
+
+
+def _ready(dispatcher) -> bool:
     if dispatcher.signatures:
         return True
     try:  # Numba's cache index: empty when missing or made from other source
@@ -79,11 +82,19 @@ def compile_notice(kernel: str = "block", stream=None) -> None:
 
 
 def prepare_kernel(kernel: str = "block") -> bool:
-    """Compile ``kernel`` now unless it is ready (:func:`kernel_ready`), with :func:`compile_notice`: one step of
-    one sample whose particulars and coefficients are all 1 (the kernel's one signature depends on the types
-    only). Whether it compiled (False also without Numba)."""
+    """Compile ``kernel`` now unless it is ready (:func:`kernel_ready`), with :func:`compile_notice`
+    (:func:`load_kernel`). Whether it compiled (False also without Numba)."""
     if not numba_available() or kernel_ready(kernel):
         return False
+    load_kernel(kernel)
+    return True
+
+
+def load_kernel(kernel: str = "block") -> None:
+    """Have ``kernel`` in this process: loaded from its cache, or compiled (:func:`compile_notice`) where there is
+    none; the block kernel's yaw accelerations at saved states (:meth:`NumbaStepper.yaw_accelerations`) too. One
+    step of one sample whose particulars and coefficients are all 1 (the kernels' one signature depends on the
+    types only)."""
     from mmg.coefficients import PARAMETERS, Coefficients
     from mmg.model.rudder import RudderState
     from mmg.ship import Particulars
@@ -92,7 +103,8 @@ def prepare_kernel(kernel: str = "block") -> bool:
     stepper = NumbaStepper(unit, Coefficients(PARAMETERS, np.ones((1, len(PARAMETERS)))), np.ones(1), kernel=kernel)
     with np.errstate(all="ignore"):
         stepper.step(0.0, np.ones((6, 1)), 0.1, RudderState.at_rest(1, 0.5, 1.0))
-    return True
+        if kernel == "block":
+            stepper.yaw_accelerations(*np.ones((6, 1, 1)))
 
 
 def prepare_kernel_in_background(kernel: str = "block") -> subprocess.Popen | None:
@@ -162,6 +174,35 @@ class NumbaStepper:
             self.extended(*part, float(rudder.rate), rows, *fixed, again, np.zeros(left.size, dtype=np.bool_))
             out[:, left] = again
         return out
+
+
+    def yaw_accelerations(self, u, v, r, psi, delta, n_P) -> np.ndarray:
+        """dr/dt [rad/s^2] at saved states ``(sample, time)`` of this stepper's batch (rudder angle ``delta`` and
+        revolutions ``n_P`` as saved with them): the step's first stage, the MMG standard's model where the state lies
+        in its regime and the extended one elsewhere, as the step takes them (``kernel="block"``;
+        :func:`mmg.model.dynamics.yaw_accelerations`'s numbers to rounding). NaN where a state is not finite (a
+        diverged sample's saved points), which is not evaluated."""
+        if self.kernel != "block":
+            raise ValueError("compiled yaw accelerations are the block kernel's (kernel='block'), "
+                             f"not the {self.kernel!r} kernel's")
+        from mmg.simulation import numba_block
+
+        saved = np.stack([np.asarray(a, dtype=float).T for a in (u, v, r, psi, delta, n_P)])  # (6, time, sample)
+        finite = np.isfinite(saved).all(axis=0)
+        if not finite.all():  # an approach state in their place, its rate discarded
+            saved = np.where(finite, saved, np.array([1.0, 0.0, 0.0, 0.0, 0.0, 1.0])[:, None, None])
+        out, outside = np.empty(saved.shape[1:]), np.zeros(saved.shape[1:], dtype=np.bool_)
+        fixed = (self.ship, self.wind, self.constants[0])
+        numba_block.yaw_rate_blocks(saved, self.rows, *fixed, out, outside)
+        if outside.any():
+            times, samples = np.nonzero(outside)
+            rows = samples if self.rows is _ALL else self.rows[samples]
+            again = np.empty((1, samples.size))
+            numba_block.yaw_rate_blocks_extended(np.ascontiguousarray(saved[:, times, samples][:, None, :]),
+                                                 np.ascontiguousarray(rows, dtype=np.int64), *fixed, again,
+                                                 np.zeros(again.shape, dtype=np.bool_))
+            out[times, samples] = again[0]
+        return np.where(finite, out, np.nan).T
 
 
 _ALL = np.empty(0, dtype=np.int64)  # a stepper's rows: the whole batch

@@ -329,16 +329,52 @@ def _blocks(state, t, h, command, start_time, start_angle, rate, rows, n_P, engi
                 out[q, b0 + i] = z[q * B + i]
 
 
+def _yaw_rates(saved, rows, p, w, constants, out, outside):
+    """dr/dt of every saved state into ``out`` ``(time, sample)``: the first stage of :func:`_step` (f of the state
+    itself) over blocks of samples, one saved time at a time. ``saved`` ``(6, time, sample)``: u, v, r, psi, the rudder
+    angle and the revolutions saved with them, all finite. ``rows`` (empty: all): sample i is the batch's ``rows[i]``
+    (its constants gathered into the block). ``outside[q, i]`` is set where the state lies outside the standard's
+    regime (its rate is then the extended model's to take)."""
+    B = BLOCK
+    n_t, n = saved.shape[1], saved.shape[2]
+    subset = rows.shape[0] > 0
+    standard = np.ones(B)
+    y, k = np.zeros(6 * B), np.zeros(6 * B)
+    inputs = np.zeros(_STEP_ROWS * B)
+    gathered = np.zeros(constants.shape[1])
+    for b in range(-(-n // B)):
+        b0 = b * B
+        m = min(B, n - b0)
+        if subset:
+            for i in range(B):
+                g = rows[b0 + min(i, m - 1)]
+                for row in range(_CONSTANT_ROWS):
+                    gathered[row * B + i] = constants[g // B, row * B + g % B]
+        c = gathered if subset else constants[b]
+        for q in range(n_t):
+            for i in range(B):
+                j = b0 + min(i, m - 1)  # a short last block repeats its last sample
+                y[i], y[B + i], y[2 * B + i], y[5 * B + i] = saved[0, q, j], saved[1, q, j], saved[2, q, j], saved[3, q, j]
+                inputs[_ANGLES * B + i], inputs[_REVS * B + i] = saved[4, q, j], saved[5, q, j]
+                standard[i] = 1.0
+            _stage(y, k, k, c, inputs, _ANGLES, _H, 0.0, True, p, w, standard)
+            for i in range(m):
+                out[q, b0 + i] = k[2 * B + i]
+                outside[q, b0 + i] = standard[i] == 0.0
+
+
 def _variant(extended: bool):
     """The block loop compiled with the standard's model (``extended`` False) or the extended one: :func:`_stage`,
-    :func:`_step` and :func:`_blocks` copied into a scope of their own, where ``EXTENDED`` is a constant."""
+    :func:`_step`, :func:`_blocks` and :func:`_yaw_rates` copied into a scope of their own, where ``EXTENDED`` is a
+    constant."""
     scope = {**globals(), "EXTENDED": extended}
-    for fn, jit in ((_stage, numba.njit(**FLAGS)), (_step, numba.njit(**FLAGS)), (_blocks, numba.njit(nogil=True, **FLAGS))):
+    for fn, jit in ((_stage, numba.njit(**FLAGS)), (_step, numba.njit(**FLAGS)), (_blocks, numba.njit(nogil=True, **FLAGS)),
+                    (_yaw_rates, numba.njit(nogil=True, **FLAGS))):
         scope[fn.__name__] = jit(types.FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__))
-    return scope["_blocks"]
+    return scope["_blocks"], scope["_yaw_rates"]
 
 
-_standard_blocks, _extended_blocks = _variant(False), _variant(True)
+(_standard_blocks, _standard_rates), (_extended_blocks, _extended_rates) = _variant(False), _variant(True)
 
 
 with caching_in(CACHE_DIR):
@@ -356,6 +392,16 @@ with caching_in(CACHE_DIR):
         """:func:`_blocks` with the extended model (the low-speed hull, the four-quadrant propeller)."""
         _extended_blocks(state, t, h, command, start_time, start_angle, rate, rows, n_P, engine, p, w, constants, out,
                          outside)
+
+    @numba.njit(cache=CACHE_DIR is not None, nogil=True, **FLAGS)
+    def yaw_rate_blocks(saved, rows, p, w, constants, out, outside):
+        """:func:`_yaw_rates` with the MMG standard's model (``outside``: the states to evaluate with the extended)."""
+        _standard_rates(saved, rows, p, w, constants, out, outside)
+
+    @numba.njit(cache=CACHE_DIR is not None, nogil=True, **FLAGS)
+    def yaw_rate_blocks_extended(saved, rows, p, w, constants, out, outside):
+        """:func:`_yaw_rates` with the extended model (the low-speed hull, the four-quadrant propeller)."""
+        _extended_rates(saved, rows, p, w, constants, out, outside)
 
 
 def block_constants(columns: dict, body: np.ndarray, n: int) -> np.ndarray:

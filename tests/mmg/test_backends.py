@@ -165,3 +165,46 @@ def test_the_same_batch_gives_the_same_bits_every_time(l7):
         again = simulate(l7, coef, man, execution=Execution("numba", threads=1 + k % 2))
         for name in STATE:
             np.testing.assert_array_equal(again[name].values, first[name].values, err_msg=f"{name}, repeat {k}")
+
+
+def _yaw_accelerations_both_ways(ship, coef, man, environment=mmg.Environment()):
+    """dr/dt at a run's saved states: the block kernel's first stage and the numpy force model's."""
+    from mmg.model.dynamics import yaw_accelerations as numpy_yaw_accelerations
+    from mmg.simulation.backends import yaw_accelerations
+    from mmg.simulation.environment_terms import resolve
+
+    traj = simulate(ship, coef, man, environment=environment)
+    run = resolve(environment, ship, coef)
+    return traj, (yaw_accelerations(traj, ship, run.coefficients, run.wind, backend="numba"),
+                  numpy_yaw_accelerations(traj, ship, run.coefficients, run.wind))
+
+
+@pytest.mark.parametrize("man, environment", [
+    (ZigZag(20.0, 20.0), mmg.Environment()),
+    (mmg.Stopping(), mmg.Environment()),  # below 0.2 U0 the extended model's low-speed hull and astern propeller
+    (Turning(35.0, until_heading_deg=360), mmg.Environment(wind_speed=1.5, wind_direction=60.0, current_speed=0.05,
+                                                          current_direction=150.0)),
+], ids=["zigzag20", "crash-stop", "turning-wind-current"])
+def test_compiled_yaw_accelerations_are_the_force_models_to_rounding(l7, man, environment):
+    """The campaigns' yaw-rate series take dr/dt at the saved states from the compiled first stage: the numpy force
+    model's (the reference, Y&Y eq. 4) within 1e-12 of the largest, in and out of the standard's regime and in wind."""
+    coef = _perturbed(l7, 70)
+    traj, (compiled, reference) = _yaw_accelerations_both_ways(l7, coef, man, environment)
+    assert compiled.shape == reference.shape == (70, traj.sizes["time"])
+    assert np.isfinite(reference).all()
+    np.testing.assert_allclose(compiled, reference, rtol=0, atol=1e-12 * np.abs(reference).max())
+
+
+def test_compiled_yaw_accelerations_leave_a_diverged_samples_points_nan(l7):
+    """A diverged sample's saved points are NaN: its rates are NaN there (not evaluated), the others' unchanged."""
+    from mmg.simulation.backends import yaw_accelerations
+
+    coef = _perturbed(l7, 3)
+    traj = simulate(l7, coef, ZigZag(20.0, 20.0))
+    whole = yaw_accelerations(traj, l7, coef, backend="numba")
+    cut = traj.copy(deep=True)
+    for name in ("u", "v", "r", "psi", "delta"):
+        cut[name][1, 40:] = np.nan
+    got = yaw_accelerations(cut, l7, coef, backend="numba")
+    assert np.isnan(got[1, 40:]).all() and np.array_equal(got[1, :40], whole[1, :40])
+    assert np.array_equal(got[[0, 2]], whole[[0, 2]])

@@ -44,6 +44,7 @@ from uq.campaign.folder_lock import folder_lock, remove_dead_temporaries
 from uq.campaign.manifest import Manifest, chunk_key, file_sha256
 from uq.campaign.progress import resolve_progress
 from uq.campaign.streaming import Concatenate
+from uq.campaign.workers import start_forkserver
 
 FORMAT_VERSION = 2
 DEFAULT_CHUNK_SIZE = 2048
@@ -93,6 +94,12 @@ class CampaignOptions:
                              f"got {self.executor!r}")
         if not (isinstance(self.worker_timeout, (int, float)) and self.worker_timeout > 0):
             raise ValueError(f"worker_timeout must be a positive number of seconds, got {self.worker_timeout!r}")
+
+    def start_early(self) -> None:
+        """Start what a local pool will fork its workers from (:func:`uq.campaign.workers.start_forkserver`) while the
+        caller prepares the campaign; nothing for another executor or one given open."""
+        if self.executor == "local" and self.scheduler is None:
+            start_forkserver()
 
     def open(self):
         """Context: the :class:`Executor` given (left open), or a new one (closed after)."""

@@ -119,25 +119,28 @@ class StreamSeries:
         whole = (block * self.block >= start) & (self._block_end(block) <= start + n)  # blocks inside the chunk
         full = np.unique(block[whole])
         series = _series_names(ds)
-        out = ds[[v for v in ds.data_vars if ds[v].dims == ("sample",) and v != "diverged_reason"]]
-        out["failed"] = ("sample", failed_samples(ds), {"long_name": "diverged, or an output not finite"})
+        data = {v: ds[v].variable for v in ds.data_vars if ds[v].dims == ("sample",) and v != "diverged_reason"}
+        data["failed"] = xr.Variable("sample", failed_samples(ds), {"long_name": "diverged, or an output not finite"})
         reasons = Counter(str(r) for r in ds["diverged_reason"].values if str(r)) if "diverged_reason" in ds else {}
-        out.attrs = {**ds.attrs, "series": json.dumps(series), "diverged_reasons": json.dumps(dict(sorted(reasons.items())))}
+        attrs = {**ds.attrs, "series": json.dumps(series), "diverged_reasons": json.dumps(dict(sorted(reasons.items())))}
+        kept = rows < self.keep
         for name in series:
-            x, attrs = ds[name].transpose("sample", "time").values, ds[name].attrs
-            kept = rows < self.keep
+            x, var_attrs = ds[name].transpose("sample", "time").values, ds[name].attrs
             if kept.any():
-                out[f"{name}__kept"] = (("kept_sample", "time"), x[kept], attrs)
+                data[f"{name}__kept"] = xr.Variable(("kept_sample", "time"), x[kept], var_attrs)
             if (~whole).any():
-                out[f"{name}__edge"] = (("edge_sample", "time"), x[~whole], attrs)
+                data[f"{name}__edge"] = xr.Variable(("edge_sample", "time"), x[~whole], var_attrs)
             if full.size:
-                moments = [block_moments(x[block == b]) for b in full]
+                moments = [block_moments(x[(b * self.block - start):(self._block_end(b) - start)]) for b in full]
                 for k, part in enumerate(("count", "mean", "m2")):
-                    out[f"{name}__{part}"] = (("block", "time"), np.array([m[k] for m in moments]), attrs)
-        coords = {"kept_sample": rows[rows < self.keep], "edge_sample": rows[~whole], "block": full}
+                    data[f"{name}__{part}"] = xr.Variable(("block", "time"), np.array([m[k] for m in moments]), var_attrs)
+        coords = {"kept_sample": rows[kept], "edge_sample": rows[~whole], "block": full}
+        if "sample" in ds.coords:
+            coords["sample"] = ds["sample"].variable
         if series:
-            coords["time"] = ds["time"]
-        return out.assign_coords({k: v for k, v in coords.items() if k in out.dims})
+            coords["time"] = ds["time"].variable
+        dims = {d for v in data.values() for d in v.dims}
+        return xr.Dataset(data, coords={k: v for k, v in coords.items() if k in dims}, attrs=attrs)
 
     def accumulator(self, n_samples: int):
         if n_samples != self.n_samples:
@@ -192,8 +195,9 @@ class _Stream:
             for b in np.unique(rows // self.r.block):
                 items.append((int(b), 0, (edge[rows // self.r.block == b], rows[rows // self.r.block == b])))
         if f"{name}__count" in ds:
+            parts = [ds[f"{name}__{p}"].values for p in ("count", "mean", "m2")]
             for k, b in enumerate(ds["block"].values):
-                items.append((int(b), 1, tuple(ds[f"{name}__{p}"].values[k] for p in ("count", "mean", "m2"))))
+                items.append((int(b), 1, tuple(part[k] for part in parts)))
         for b, kind, payload in sorted(items, key=lambda item: item[:2]):
             if kind == 1:
                 self.moments[name] = combine_moments(self.moments.get(name), payload)

@@ -20,9 +20,15 @@ WATCH_S = 0.5
 """How often a worker checks that the main process is still there [s]."""
 
 
+PRELOAD = ("uq.campaign.chunks", "uq.campaign.workers", "uq.outputs", "mmg.simulation.simulate", "mmg.manoeuvres.dispatch",
+           "uq.campaign.kernel_preload")
+"""What the forkserver imports before it forks a worker: numpy, xarray, mmg and the loaded simulation kernel. SALib
+is left to the second-order Sobol analyses that need it in a worker (a second to import; a Monte Carlo never does)."""
+
+
 def pool_context():
     # forkserver: workers fork from a clean server (no threads of ours, e.g. a Dask client's),
-    # with numpy, xarray, mmg and SALib (for the Sobol analyses) preloaded so a pool starts in a fraction of a second. Like
+    # with PRELOAD imported so a pool starts in a fraction of a second. Like
     # spawn, it imports the main script in the workers (scripts need the __main__ guard); a
     # main read from stdin cannot be imported, so that case forks directly.
     main_file = getattr(sys.modules.get("__main__"), "__file__", None)
@@ -30,10 +36,19 @@ def pool_context():
         return multiprocessing.get_context("fork")
     if "forkserver" in multiprocessing.get_all_start_methods():
         ctx = multiprocessing.get_context("forkserver")
-        ctx.set_forkserver_preload(["uq.campaign.chunks", "uq.campaign.workers", "uq.outputs", "mmg.simulation.simulate",
-                                    "mmg.manoeuvres.dispatch", "SALib.analyze.sobol"])
+        ctx.set_forkserver_preload(list(PRELOAD))
         return ctx
     return multiprocessing.get_context("spawn")
+
+
+def start_forkserver() -> None:
+    """Start the local pool's forkserver now, if that is how its workers start (:func:`pool_context`), and return
+    while it imports :data:`PRELOAD`: a caller with work of its own before its pool opens (a Monte Carlo's nominal
+    run, its samples) does it meanwhile. Starting it again is a no-op."""
+    if pool_context().get_start_method() == "forkserver":
+        from multiprocessing import forkserver
+
+        forkserver.ensure_running()
 
 
 def available_cores() -> int:
