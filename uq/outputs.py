@@ -91,22 +91,60 @@ def series_on_grid(traj: xr.Dataset, names, time: np.ndarray) -> dict[str, np.nd
     t0, h = t[i], t[i + 1] - t[i]
     s = (time - t0) / h
     s2, s3 = s * s, s * s * s
-    basis = (2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, 3 * s2 - 2 * s3, (s3 - s2) * h)
+    basis = np.ascontiguousarray([2 * s3 - 3 * s2 + 1, (s3 - 2 * s2 + s) * h, 3 * s2 - 2 * s3, (s3 - s2) * h])
     inside = (time >= t[0]) & (time <= t[-1])
+    index = np.ascontiguousarray(i, dtype=np.int64)
     out = {}
     with np.errstate(invalid="ignore"):
         rates = _rates(traj, names, t, raw)
         for name in names:
             variable, factor, _, _ = SERIES[name]
-            values, rate = raw[variable], rates[variable]
-            if factor != 1.0:
-                values, rate = values * factor, rate * factor
-            f0, f1, d0, d1 = values[:, i], values[:, i + 1], rate[:, i], rate[:, i + 1]
-            series = basis[0] * f0 + basis[1] * d0 + basis[2] * f1 + basis[3] * d1
-            if not np.isfinite(rate).all():  # a straight line where a slope is not finite
-                series = np.where(np.isfinite(d0) & np.isfinite(d1), series, f0 + s * (f1 - f0))
+            series = np.empty((raw[variable].shape[0], time.size))
+            _hermite_rows()(np.ascontiguousarray(raw[variable], dtype=float), np.ascontiguousarray(rates[variable], dtype=float),
+                            index, basis, np.ascontiguousarray(s), float(factor), series)
             out[name] = series if inside.all() else np.where(inside, series, np.nan)
     return out
+
+
+def _hermite_loop(values, rates, index, basis, s, factor, out):
+    """``out[j, g]``: :func:`mmg.indices.signal.hermite`'s sums for sample j at grid time g, between saved points
+    ``index[g]`` and the next, with the basis of ``s`` taken once (``basis[0..3, g]``); the values and rates times
+    ``factor``; a straight line where a rate is not finite. One pass over the grid, each term as numpy rounds it."""
+    n, n_grid = out.shape
+    for j in range(n):
+        for g in range(n_grid):
+            k = index[g]
+            f0, f1 = values[j, k] * factor, values[j, k + 1] * factor
+            d0, d1 = rates[j, k] * factor, rates[j, k + 1] * factor
+            if math.isfinite(d0) and math.isfinite(d1):
+                out[j, g] = basis[0, g] * f0 + basis[1, g] * d0 + basis[2, g] * f1 + basis[3, g] * d1
+            else:
+                out[j, g] = f0 + s[g] * (f1 - f0)
+
+
+_COMPILED = []
+
+
+def load_series_kernel() -> None:
+    """Have the series' compiled interpolation (:func:`_hermite_rows`) in this process: loaded from its cache, or
+    compiled where there is none (a second)."""
+    one = np.zeros((1, 2))
+    _hermite_rows()(one, one, np.zeros(1, dtype=np.int64), np.zeros((4, 1)), np.zeros(1), 1.0, np.empty((1, 1)))
+
+
+def _hermite_rows():
+    """:func:`_hermite_loop` compiled by Numba (cached with the simulation kernel), or as it is without Numba."""
+    if not _COMPILED:
+        try:
+            import numba
+
+            from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
+        except ImportError:
+            _COMPILED.append(_hermite_loop)
+        else:
+            with caching_in(CACHE_DIR):
+                _COMPILED.append(numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_loop))
+    return _COMPILED[0]
 
 
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:

@@ -133,3 +133,29 @@ def test_a_samples_outputs_do_not_depend_on_its_batch():
                 np.testing.assert_allclose(alone[name].values[0], together[name].values[i], rtol=1e-9, atol=1e-9)
     assert model.outputs[:2] == ("overshoot_1_deg", "overshoot_1_time_s")
     assert set(manoeuvre_model(ship, Turning(35, until_heading_deg=360)).outputs) == set(TURNING_OUTPUTS)
+
+
+def test_series_on_the_grid_are_the_hermite_interpolants_of_the_saved_points():
+    """The campaigns' series (one compiled pass over the grid) are mmg.indices.signal.hermite's sums between the
+    saved points, bit for bit, with dpsi/dt = r, the earth-fixed rates and dr/dt at the saved states; a straight line
+    where a rate is not finite; NaN beyond the run."""
+    from mmg.indices.signal import hermite
+    from mmg.trajectory import earth_velocities
+    from uq.outputs import SERIES, series_on_grid
+
+    ship = mmg.load_ship("kvlcc2-l7")
+    traj = mmg.simulate(ship, ship.coefficients.repeat(3), ZigZag(20.0, 20.0))
+    traj["r_rate"] = traj["r"] * 0.0 + np.gradient(traj["r"].values, traj["time"].values, axis=1)  # any finite rates
+    traj["r_rate"][2, 10] = np.nan  # the straight line on the two intervals beside it
+    t = traj["time"].values
+    grid = np.linspace(0.5 * t[1], t[-1] + 5.0, 157)
+    got = series_on_grid(traj, tuple(SERIES), grid)
+    dx, dy = earth_velocities(traj)
+    rates = {"psi": traj["r"].values, "r": traj["r_rate"].values, "x": dx.values, "y": dy.values}
+    i = np.clip(np.searchsorted(t, grid, side="right") - 1, 0, t.size - 2)
+    for name, (variable, factor, _, _) in SERIES.items():
+        f, d = traj[variable].values * factor, rates[variable] * factor
+        expected = hermite(t[i], t[i + 1], f[:, i], f[:, i + 1], d[:, i], d[:, i + 1], grid)
+        expected = np.where(grid <= t[-1], expected, np.nan)
+        assert np.array_equal(got[name], expected, equal_nan=True), name
+    assert np.isnan(got["x_m"][:, grid > t[-1]]).all() and np.isfinite(got["x_m"][:, grid <= t[-1]]).all()

@@ -21,8 +21,9 @@ WATCH_S = 0.5
 
 
 PRELOAD = ("uq.campaign.chunks", "uq.campaign.workers", "uq.outputs", "mmg.simulation.simulate", "mmg.manoeuvres.dispatch",
-           "uq.campaign.kernel_preload")
-"""What the forkserver imports before it forks a worker: numpy, xarray, mmg and the loaded simulation kernel. SALib
+           "uq.campaign.worker_preload")
+"""What the forkserver imports before it forks a worker: numpy, xarray, mmg, and what a first chunk would do
+(:mod:`uq.campaign.worker_preload`: the simulation kernel loaded, xarray's duck-array check). SALib
 is left to the second-order Sobol analyses that need it in a worker (a second to import; a Monte Carlo never does)."""
 
 
