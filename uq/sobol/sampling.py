@@ -4,7 +4,11 @@
 
 from __future__ import annotations
 
+import functools
+import json
 import math
+
+import numpy as np
 
 from uq.seeds import check_seed
 from uq.space.parameter_space import ParameterSpace
@@ -42,8 +46,23 @@ def sobol_design(space: ParameterSpace, n: int, seed: int, second_order: bool = 
     ``n (D + 2)`` rows (``n (2 D + 2)`` with second order), ``D`` the number of coordinates, or of
     groups when ``groups`` (one label per coordinate) is given.
     """
+    n, seed = check_n(n), check_seed(seed)
+    problem = space.unit_problem(groups)
+    u = _unit_design(json.dumps(problem, sort_keys=True, default=_plain), n, seed, bool(second_order)).copy()
+    return u, space.from_unit(u)
+
+
+def _plain(value):
+    """A numpy array or number of a SALib problem as JSON takes it."""
+    return value.tolist()
+
+
+@functools.lru_cache(maxsize=4)
+def _unit_design(problem: str, n: int, seed: int, second_order: bool) -> np.ndarray:
+    """SALib's design on the unit cube for the problem ``problem`` (its JSON): the studies of one space (every
+    manoeuvre's over the same box, say) share it instead of drawing it again (a fifth of a second each at N = 1024)."""
     from SALib.sample import sobol as sobol_sample  # here: SALib brings scipy.stats, seconds to import
 
-    n, seed = check_n(n), check_seed(seed)
-    u = sobol_sample.sample(space.unit_problem(groups), n, calc_second_order=second_order, scramble=True, seed=seed)
-    return u, space.from_unit(u)
+    u = sobol_sample.sample(json.loads(problem), n, calc_second_order=second_order, scramble=True, seed=seed)
+    u.flags.writeable = False
+    return u
