@@ -53,6 +53,10 @@ def _source_hash() -> str:
     modules = (forces, branch, four_quadrant, low_speed, dynamics, coefficients, rudder, engine, wind,
                inspect.getmodule(_source_hash))
     text = "".join(inspect.getsource(m) for m in modules)
+    # and the block kernel's own source (it imports this module, so it is read, not imported): a changed kernel
+    # gets a folder of its own rather than resting on Numba's check of each entry
+    with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "numba_block.py"), encoding="utf-8") as f:
+        text += f.read()
     return hashlib.sha256((text + numba.__version__ + np.__version__).encode()).hexdigest()[:16]
 
 
