@@ -27,15 +27,17 @@ captive sources, ``''`` none). Every variant is steered as issue 15's fit
 (:data:`~surrogate.calibration.index_fit.FACILITY_STEERING`) unless tagged: ``NAME@course``, each zig-zag checked
 about its own approach course; ``NAME@helm``, each run's rudder neutral angle the helm it held on its approach (the
 two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@turn-neutral``,
-only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with
-the index's size to the power g; tags combine. ``+C2`` fits the wake's C2+- too (10 % prior, as gamma_R); ``+<terms>-
-<how>`` the single screw's asymmetry (``delta0``, ``NP0``, ``YP0-NP0``, ``asym`` = all three) with the HMRI static
-rudder tests' prior (``hmri``, scaled with the rest) or a zero-mean one the size of the HMRI value (``free``, an
-assumption); ``-turns-w<w>`` weights the turning residuals w times. A run without ``--only`` adds the final
-candidates (:data:`FINAL_CANDIDATES`) to issue 15's variants. ``--transfer`` also fits HSVA's nine zig-zags and
-predicts MARIN's four runs for each variant, every index (``transfer.hsva_to_marin.<run>.<index>``: measured,
-predicted, error_pct, lower, upper), the turning indices with the stated discrepancy of an index kind no fitted run
-measured (``--unmeasured``, :func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`).
+only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
+index's size to the power g; ``NAME@per-kind``, the zig-zags from the calibrated set and the turns from a turn-neutral
+fit of the same runs (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`); tags combine. ``+C2`` fits the wake's
+C2+- too (10 % prior, as gamma_R); ``+<terms>-<how>`` the single screw's asymmetry (``delta0``, ``NP0``, ``YP0-NP0``,
+``asym`` = all three) with the HMRI static rudder tests' prior (``hmri``, scaled with the rest) or a zero-mean one the
+size of the HMRI value (``free``, an assumption); ``-turns-w<w>`` weights the turning residuals w times. A run without
+``--only`` adds the final candidates (:data:`FINAL_CANDIDATES`) to issue 15's variants. ``--transfer`` also fits
+HSVA's nine zig-zags and predicts MARIN's four runs for each variant, every index
+(``transfer.hsva_to_marin.<run>.<index>``: measured, predicted, error_pct, lower, upper), the turning indices with the
+stated discrepancy of an index kind no fitted run measured (``--unmeasured``,
+:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`).
 """
 
 from __future__ import annotations
@@ -63,7 +65,8 @@ TURN_KINDS = ("advance", "tactical_diameter")
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
                     "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm")
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
-TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True}}
+TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
+        "per-kind": {"turns": "turn-neutral"}}
 
 
 def measured_targets(ship):

@@ -16,16 +16,40 @@ from surrogate.calibration.index_prediction import predict_targets
 from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, Target
 
 
+TURN_TREATMENTS = ("calibrated", "turn-neutral")
+"""How the turning indices are predicted: from the calibrated set itself, or from a fit of the same runs in which only
+the directions that leave the 35 deg turns unchanged are fitted (``turn_neutral``) while the zig-zags still come from
+the calibrated set (a per-kind treatment, chosen by leave-one-run-out: benchmarks/holdout_cv.py ``@per-kind``)."""
+
+
+def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: Sequence[Target], turns: str,
+          fit_options: dict) -> list[tuple]:
+    """``(fit, targets)`` pairs that predict ``predicted`` as ``turns`` says (:data:`TURN_TREATMENTS`): one fit for
+    all, or the turning runs from the turn-neutral fit; the calibrated fit first."""
+    if turns not in TURN_TREATMENTS:
+        raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
+    if turns == "turn-neutral" and fit_options.get("turn_neutral"):
+        raise ValueError("turns='turn-neutral' predicts the turns from a turn-neutral fit beside the calibrated one; "
+                         "turn_neutral=True already makes the calibrated fit turn-neutral: give one of them")
+    turning = [t for t in predicted if t.manoeuvre == "turning"] if turns == "turn-neutral" else []
+    others = [t for t in predicted if t not in turning]
+    pairs = [(fit_indices(ship, fitted, prior, **fit_options), others)] if others or not turning else []
+    if turning:
+        pairs.append((fit_indices(ship, fitted, prior, **{**fit_options, "turn_neutral": True}), turning))
+    return pairs
+
+
 def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, n_samples: int = 200,
-                  seed: int = 1, progress=None, **fit_options) -> list[dict]:
+                  seed: int = 1, progress=None, turns: str = "calibrated", **fit_options) -> list[dict]:
     """Each run predicted by a fit to all the others (its facility's procedure and the discrepancy
-    from those others too); one row per held-out index (:func:`predict_targets`'s rows)."""
+    from those others too); one row per held-out index (:func:`predict_targets`'s rows). ``turns``: how a held-out
+    turn is predicted (:data:`TURN_TREATMENTS`)."""
     targets = tuple(targets)
     rows = []
     for i, held in enumerate(targets):
         rest = targets[:i] + targets[i + 1:]
-        fit = fit_indices(ship, rest, prior, **fit_options)
-        rows += predict_targets(ship, fit, [held], n_samples=n_samples, seed=seed).rows
+        for fit, predicted in _fits(ship, rest, prior, [held], turns, fit_options):
+            rows += predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed).rows
         if progress is not None:
             progress(i + 1, len(targets))
     return rows
@@ -33,21 +57,25 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
 
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",
                       predict_facility: str = "MARIN", n_samples: int = 200, seed: int = 1,
-                      unmeasured: str = "published", **fit_options):
+                      unmeasured: str = "published", turns: str = "calibrated", **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of
-    :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured). An index kind the fitted
-    facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the other
-    facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known."""
+    :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the calibrated one. An
+    index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the
+    other facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known.
+    ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`)."""
     fitted = [t for t in targets if t.facility == fit_facility]
     predicted = [t for t in targets if t.facility == predict_facility]
     if not fitted or not predicted:
         raise ValueError(f"a facility transfer needs runs of {fit_facility} and {predict_facility}; the runs are of "
                          f"{', '.join(sorted({t.facility for t in targets}))}")
-    fit = fit_indices(ship, fitted, prior, **fit_options)
-    rows = predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed, unmeasured=unmeasured).rows
+    pairs = _fits(ship, fitted, prior, predicted, turns, fit_options)
+    rows = [r for fit, some in pairs
+            for r in predict_targets(ship, fit, some, n_samples=n_samples, seed=seed, unmeasured=unmeasured).rows]
+    order = {t.name: k for k, t in enumerate(predicted)}
+    rows.sort(key=lambda r: order[r["run"]])  # the runs in their order, whichever fit predicted them
     for r in rows:
         r["error_pct"] = 100.0 * (r["predicted"] - r["measured"]) / r["measured"]
-    return fit, rows
+    return pairs[0][0], rows
 
 
 def interval_score(row: dict, level: float = 0.95) -> float:

@@ -229,6 +229,36 @@ def test_facility_transfer_is_one_facility_fitted_predicting_the_other(l7, synth
         facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="C")
 
 
+def test_turns_from_the_turn_neutral_fit_are_the_priors_turns(l7, synthetic):
+    """turns='turn-neutral': the zig-zags come from the calibrated fit itself, the turn from a fit that moves only
+    directions leaving the 35 deg turn unchanged. Every one of this prior's four coefficients moves the turn, so that
+    fit keeps the prior whole and the turn is predicted exactly as the prior predicts it, while the calibrated fit
+    moves it by more than 0.1 Lpp; both treatments give the same zig-zag rows; an unknown treatment, or one given
+    twice, is refused."""
+    from dataclasses import replace
+
+    from surrogate.calibration.held_out import facility_transfer
+
+    _, prior, targets = synthetic
+    a = [replace(t, facility="A") for t in targets[:3]]
+    b = [replace(t, facility="B") for t in targets[3:]]  # two zig-zags and the turn
+    _, calibrated = facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", n_samples=20, seed=1,
+                                      passes=1)
+    _, per_kind = facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", n_samples=20, seed=1,
+                                    passes=1, turns="turn-neutral")
+    assert [r["run"] for r in per_kind] == [r["run"] for r in calibrated]
+    zigzags = [r for r in calibrated if r["units"] == "deg"]
+    assert [r for r in per_kind if r["units"] == "deg"] == zigzags
+    priors = {r["kind"]: r["predicted"] for r in predict_targets(l7, None, b[-1:], prior=prior, n_samples=20, seed=1).rows}
+    moved = max(abs(r["predicted"] - priors[r["kind"]]) for r in calibrated if r["units"] == "Lpp")
+    kept = max(abs(r["predicted"] - priors[r["kind"]]) for r in per_kind if r["units"] == "Lpp")
+    assert kept == 0.0 and moved > 0.1
+    with pytest.raises(ValueError, match="turns must be one of calibrated, turn-neutral"):
+        facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", turns="neutral")
+    with pytest.raises(ValueError, match="give one of them"):
+        facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", turns="turn-neutral", turn_neutral=True)
+
+
 @pytest.mark.slow
 def test_measured_heading_offset_is_the_course_from_the_approach():
     """Both tanks check +-b about the course they approached on: each zig-zag's heading offset measured from its
