@@ -231,3 +231,32 @@ def test_a_dask_cluster_without_workers_is_an_error_after_the_stated_time():
             Campaign(LINEAR, _linear_space().sample(20, 1),
                      CampaignOptions(10, scheduler=cluster.scheduler_address, worker_timeout=2, progress=None)).run()
         assert time.monotonic() - t0 < 30
+
+
+def _busy(seconds: float) -> float:
+    time.sleep(seconds)
+    return seconds
+
+
+def test_a_result_half_written_by_a_killed_worker_does_not_hang_the_pool_s_shutdown():
+    """A worker killed while it wrote its result leaves a message's header and part of its body in the result pipe:
+    the pool's manager thread reads the header and waits for the rest. After kill_workers (an error, an
+    interruption, SIGTERM) shutdown returns, the read ended by the missing writers, instead of waiting for ever (the
+    hang a SIGTERM test met in CI). The half message is written here by hand, as the killed worker leaves it."""
+    import struct
+    import threading
+    from concurrent.futures import ProcessPoolExecutor
+
+    from uq.campaign.workers import kill_workers, pool_context, process_identity, start_worker
+
+    pool = ProcessPoolExecutor(1, mp_context=pool_context(), initializer=start_worker,
+                               initargs=(process_identity(os.getpid()),))
+    assert pool.submit(_busy, 0.0).result(timeout=120) == 0.0  # the worker and the manager thread are running
+    pool.submit(_busy, 60.0)
+    os.write(pool._result_queue._writer.fileno(), struct.pack("!i", 1 << 20) + b"\0" * 64)  # 64 of 1 MiB
+    time.sleep(0.5)  # the manager thread has read the header and waits for the body
+    kill_workers(pool)
+    done = threading.Thread(target=pool.shutdown, kwargs={"wait": True, "cancel_futures": True}, daemon=True)
+    done.start()
+    done.join(30.0)
+    assert not done.is_alive(), "the pool's shutdown hung on the half-written result"

@@ -107,7 +107,8 @@ def kill_workers(pool) -> None:
 
     The pool's queue of chunks then has no reader: a chunk half written into its pipe would block the pool's
     shutdown for ever (the race of CPython gh-94777, which its own clean-up of a broken pool avoids the same way),
-    so the queue is told not to wait for it."""
+    so the queue is told not to wait for it; and a result half written by a killed worker is not waited for either
+    (below)."""
     kill = getattr(pool, "kill_workers", None)  # Python 3.14
     if kill is not None:
         kill()
@@ -123,5 +124,14 @@ def kill_workers(pool) -> None:
         queue.cancel_join_thread()
         try:
             queue._reader.close()
+        except OSError:
+            pass
+    # A worker killed while it wrote its result leaves part of it in the result pipe, and the pool's manager thread
+    # would wait for the rest for ever (and shutdown() for the thread): with this process's write end closed too, no
+    # writer is left and that read ends (EOF), which the pool takes for a broken pool.
+    results = getattr(pool, "_result_queue", None)
+    if results is not None:
+        try:
+            results._writer.close()
         except OSError:
             pass
