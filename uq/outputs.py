@@ -72,7 +72,7 @@ def _rates(traj: xr.Dataset, names, t: np.ndarray, raw: dict) -> dict:
         elif variable == "psi":
             out[variable] = traj["r"].transpose("sample", "time").values
         else:
-            out[variable] = np.gradient(raw[variable], t, axis=1, edge_order=2 if t.size > 2 else 1)
+            out[variable] = np.gradient(raw[variable], t, axis=1)
     return out
 
 
