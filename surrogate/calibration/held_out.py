@@ -59,7 +59,8 @@ def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior
                       predict_facility: str = "MARIN", n_samples: int = 200, seed: int = 1,
                       unmeasured: str = "published", turns: str = "calibrated", **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of
-    :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the calibrated one. An
+    :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the first of
+    :func:`_fits` (the calibrated one, unless only turns are predicted from the turn-neutral fit). An
     index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the
     other facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known.
     ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`)."""
