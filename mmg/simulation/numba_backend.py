@@ -32,10 +32,10 @@ KERNELS = ("block", "scalar")
 ``numba_kernel``)."""
 
 
-COMPILE_TIME_S = 75
+COMPILE_TIME_S = 90
 """About how long compiling the block kernel takes on one idle core of the 2-core machine the README's figures come
-from [s]: :func:`prepare_kernel` in an empty cache folder (the standard model's step and yaw accelerations and the
-extended model's step) took 76 s; longer under load."""
+from [s]: :func:`prepare_kernel` in an empty cache folder (the standard and the extended model's step and yaw
+accelerations) took 89 s; longer under load."""
 
 _ANNOUNCED: set[str] = set()
 
@@ -93,9 +93,9 @@ def prepare_kernel(kernel: str = "block") -> bool:
 
 def load_kernel(kernel: str = "block") -> None:
     """Have ``kernel`` in this process: loaded from its cache, or compiled (:func:`compile_notice`) where there is
-    none; the block kernel's yaw accelerations at saved states (:meth:`NumbaStepper.yaw_accelerations`, the standard
-    model's) too. One step of one sample whose particulars and coefficients are all 1 (the kernels' one signature
-    depends on the types only)."""
+    none; the block kernel's yaw accelerations at saved states (:meth:`NumbaStepper.yaw_accelerations`) too, the
+    standard's and the extended model's. One step of one sample whose particulars and coefficients are all 1 (the
+    kernels' one signature depends on the types only)."""
     from mmg.coefficients import PARAMETERS, Coefficients
     from mmg.model.rudder import RudderState
     from mmg.ship import Particulars
@@ -104,12 +104,9 @@ def load_kernel(kernel: str = "block") -> None:
     stepper = NumbaStepper(unit, Coefficients(PARAMETERS, np.ones((1, len(PARAMETERS)))), np.ones(1), kernel=kernel)
     with np.errstate(all="ignore"):
         stepper.step(0.0, np.ones((6, 1)), 0.1, RudderState.at_rest(1, 0.5, 1.0))
-        if kernel == "block":  # the standard model's only: the extended one's compiles where a run first needs it
-            from mmg.simulation import numba_block
-
-            out, outside = np.empty((1, 1)), np.zeros((1, 1), dtype=np.bool_)
-            numba_block.yaw_rate_blocks(np.ones((6, 1, 1)), stepper.rows, stepper.ship, stepper.wind,
-                                        stepper.constants[0], out, outside)
+        if kernel == "block":  # a state outside the standard's regime: the extended model's kernel too (a zig-zag
+            # Sobol meets such states; compiled there, each worker would compile it again)
+            stepper.yaw_accelerations(*np.ones((6, 1, 1)))
 
 
 def prepare_kernel_in_background(kernel: str = "block") -> subprocess.Popen | None:
