@@ -189,7 +189,8 @@ class NumbaStepper:
                              f"not the {self.kernel!r} kernel's")
         from mmg.simulation import numba_block
 
-        saved = np.stack([np.asarray(a, dtype=float).T for a in (u, v, r, psi, delta, n_P)])  # (6, time, sample)
+        # (6, time, sample) in C order: the kernel's one compiled layout (np.stack keeps the transposes' order)
+        saved = np.ascontiguousarray(np.stack([np.asarray(a, dtype=float).T for a in (u, v, r, psi, delta, n_P)]))
         finite = np.isfinite(saved).all(axis=0)
         if not finite.all():  # an approach state in their place, its rate discarded
             saved = np.where(finite, saved, np.array([1.0, 0.0, 0.0, 0.0, 0.0, 1.0])[:, None, None])
