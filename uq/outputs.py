@@ -17,6 +17,7 @@ and indices a run never reached (e.g. no third overshoot) are NaN; ``diverged`` 
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -122,9 +123,6 @@ def _hermite_loop(values, rates, index, basis, s, factor, out):
                 out[j, g] = f0 + s[g] * (f1 - f0)
 
 
-_COMPILED = []
-
-
 def load_series_kernel() -> None:
     """Have the series' compiled interpolation (:func:`_hermite_rows`) in this process: loaded from its cache, or
     compiled where there is none (a second)."""
@@ -132,19 +130,17 @@ def load_series_kernel() -> None:
     _hermite_rows()(one, one, np.zeros(1, dtype=np.int64), np.zeros((4, 1)), np.zeros(1), 1.0, np.empty((1, 1)))
 
 
+@functools.cache
 def _hermite_rows():
     """:func:`_hermite_loop` compiled by Numba (cached with the simulation kernel), or as it is without Numba."""
-    if not _COMPILED:
-        try:
-            import numba
+    try:
+        import numba
 
-            from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
-        except ImportError:
-            _COMPILED.append(_hermite_loop)
-        else:
-            with caching_in(CACHE_DIR):
-                _COMPILED.append(numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_loop))
-    return _COMPILED[0]
+        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
+    except ImportError:
+        return _hermite_loop
+    with caching_in(CACHE_DIR):
+        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_loop)
 
 
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:
