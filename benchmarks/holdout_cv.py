@@ -29,7 +29,8 @@ about its own approach course; ``NAME@helm``, each run's rudder neutral angle th
 two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@turn-neutral``,
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@per-kind``, the zig-zags from the calibrated set and the turns from a turn-neutral
-fit of the same runs (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`); tags combine. ``+C2`` fits the wake's
+fit of the same runs (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm``, calibrate's
+default, :data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
 C2+- too (10 % prior, as gamma_R); ``+<terms>-<how>`` the single screw's asymmetry (``delta0``, ``NP0``, ``YP0-NP0``,
 ``asym`` = all three) with the HMRI static rudder tests' prior (``hmri``, scaled with the rest) or a zero-mean one the
 size of the HMRI value (``free``, an assumption); ``-turns-w<w>`` weights the turning residuals w times. A run without
@@ -62,8 +63,12 @@ from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_tar
 from surrogate.calibration.index_targets import INDEX_KINDS
 
 TURN_KINDS = ("advance", "tactical_diameter")
+CALIBRATE_DEFAULT = "calibrated-hmri-x2@course@helm@per-kind"
+"""The variant ``mmguq calibrate`` runs with its defaults (prior scale 2, :data:`RUN_STEERING`, the per-kind turns of
+:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`)."""
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
-                    "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm")
+                    "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm",
+                    CALIBRATE_DEFAULT)
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
 TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
         "per-kind": {"turns": "turn-neutral"}}
@@ -292,6 +297,7 @@ def summary_report(targets, results, rows_all, transfer, args, n_samples, starte
     best, base = results[best_name], results.get(best_source)
     return {
         "runs": [t.name for t in targets], "n_runs": len(targets), "sources": results, "calibrated": best_name,
+        "calibrate_default": CALIBRATE_DEFAULT,
         "best_captive_source": best_source,
         "mae_ratio_calibrated_over_best_source": {k: best["mae_deg"][k] / base["mae_deg"][k]
                                                   for k in best["mae_deg"]} if base else None,

@@ -32,18 +32,27 @@ def format_index_calibration(report: dict) -> str:
               "and for any other facility (the facilities' mean reversal delay, no heading offset): "
               + "; ".join(f"{POOLED if f == '*' else f}: {_f(p['reversal_delay_s'], '.3f')} s, "
                           f"{_f(p['heading_offset_deg'], '+.2f')} deg" for f, p in report["procedures"].items()) + "."]
+    turns = report.get("turns", {})
+    if turns.get("treatment", "calibrated") != "calibrated":
+        moved = [e for e in turns["estimate"] if abs(e["drift"]) >= 0.05]
+        lines += ["", f"Turning set ({turns['rule']}): {turns['fitted_directions']} directions fitted; "
+                  + (", ".join(f"{e['name']} {_f(e['estimate'], '.4g')} ({_f(e['drift'], '+.2f')} prior std)"
+                               for e in moved) if moved else "every coefficient at its prior")
+                  + "; model-form discrepancy " + ", ".join(f"{k} {_f(v, '.3g')}" for k, v in
+                                                         sorted(turns["discrepancy"].items())) + "."]
     for title, rows in (("Fitted runs", report["fitted"]), ("Predicted runs", report["predicted"])):
         if not rows:
             continue
         lines += ["", f"## {title}", "",
-                  "| run | index | measured | captive prior | calibrated | 95 % band | inside | half-width: parameter / "
-                  "model form |", "|---|---|---|---|---|---|---|---|"]
+                  "| run | index | set | measured | captive prior | calibrated | 95 % band | inside | half-width: "
+                  "parameter / model form |", "|---|---|---|---|---|---|---|---|---|"]
         stated = sorted({r["discrepancy_source"] for r in rows if r.get("discrepancy_source", "fitted runs")
                          != "fitted runs"})
         for r in rows:
             mark = " *" if r.get("discrepancy_source", "fitted runs") != "fitted runs" else ""
             ranged = not has_band(r)
-            lines.append(f"| {r['run']} | {r['kind']} [{r['units']}] | {_f(r['measured'])} | {_f(r['prior'])} | "
+            lines.append(f"| {r['run']} | {r['kind']} [{r['units']}] | {r.get('set', 'main')} | {_f(r['measured'])} | "
+                         f"{_f(r['prior'])} | "
                          f"{_f(r['predicted'])} | {'range ' if ranged else ''}[{_f(r['lower'])}, {_f(r['upper'])}] | "
                          f"{'-' if ranged else 'yes' if r['inside'] else 'no'} | {_f(r['parameter_halfwidth'], '.2f')} / "
                          f"{_f(r['discrepancy_halfwidth'], '.2f')}{mark} |")

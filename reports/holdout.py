@@ -5,7 +5,9 @@ HSVA run found, with the job's least-squares identification as the prior (its co
 :data:`~surrogate.calibration.index_calibration.DEFAULT_PRIOR_SCALE`). Each run's held-out prediction is the
 linearised leave-one-out one of that fit (the prediction minus the exact leave-one-out residual of
 the linearised, regularised fit, e_i / (1 - h_ii)); its band is the fit's band (posterior
-parameter draws plus the model-form discrepancy) moved onto it. ``benchmarks/holdout_cv.py``
+parameter draws plus the model-form discrepancy) moved onto it. The turning runs are predicted as calibrate predicts
+them (:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`): from a second, turn-neutral fit of the same
+runs, whose leave-one-out residuals they take. ``benchmarks/holdout_cv.py``
 refits for every held-out run instead, and compares every coefficient source; the README gives its
 figures.
 """
@@ -44,6 +46,8 @@ class Holdout:
     n_runs: int
     fitted_directions: int
     note: str = ""
+    turn_directions: int | None = None
+    """The directions the turn-neutral fit that predicts the turns fitted (None: the turns from the main fit)."""
 
 
 def available_runs(ship, folders=None) -> tuple[list, list[str]]:
@@ -75,17 +79,28 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1) 
     prior = calibration_prior(CaptivePrior.from_estimator(estimator, ship, "the job's least-squares identification"),
                               ship)
     fit = fit_indices(ship, targets, prior)  # calibrate's steering: each run's course and approach helm
-    rows = pd.DataFrame(predict_targets(ship, fit, targets, n_samples=n_samples, seed=seed).rows)
+    rows = pd.DataFrame(predict_targets(ship, fit, targets, n_samples=n_samples, seed=seed).rows).assign(set="main")
     kinds = observation_kinds(targets)
     assert list(rows["kind"]) == kinds
-    held = rows["measured"].to_numpy() - fit.loo_residuals
+    loo = fit.loo_residuals.copy()
+    turning = [t for t in targets if t.manoeuvre == "turning"]
+    turn_fit = fit_indices(ship, targets, prior, turn_neutral=True) if turning else None  # calibrate's per-kind turns
+    if turn_fit is not None:
+        turn = np.array([t.manoeuvre == "turning" for t in targets for _ in t.kinds])
+        turn_rows = pd.DataFrame(predict_targets(ship, turn_fit, turning, n_samples=n_samples, seed=seed).rows)
+        for column in turn_rows.columns:
+            rows.loc[turn, column] = turn_rows[column].to_numpy()
+        rows.loc[turn, "set"] = "turning"
+        loo[turn] = turn_fit.loo_residuals[turn]
+    held = rows["measured"].to_numpy() - loo
     shift = held - rows["predicted"].to_numpy()
     rows = rows.assign(fitted=rows["predicted"], predicted=held, lower=rows["lower"] + shift,
                        upper=rows["upper"] + shift)
     rows["inside"] = (rows["lower"] <= rows["measured"]) & (rows["measured"] <= rows["upper"])
     note = f"runs not found: {', '.join(missing)}" if missing else ""
     return Holdout(rows, dict(fit.discrepancy), {f: vars(p) for f, p in fit.procedures.items()}, prior.label,
-                   len(targets), int(fit.directions.shape[1]), note)
+                   len(targets), int(fit.directions.shape[1]), note,
+                   None if turn_fit is None else int(turn_fit.directions.shape[1]))
 
 
 def figure(holdout: Holdout, path: Path) -> None:
@@ -139,9 +154,14 @@ def validation_section(holdout: Holdout | None, out: Path, files: list) -> list[
              f"Each of the {holdout.n_runs} MARIN and HSVA runs predicted by the index calibration fitted to the others "
              f"(prior: {holdout.prior}; {holdout.fitted_directions} coefficient directions fitted; zig-zags steered with "
              "their facility's measured reversal delay, each checked about its own approach course; each run's rudder "
-             "neutral angle the helm it held on its approach). Linearised leave-one-out from one fit; "
+             "neutral angle the helm it held on its approach)"
+             + ("" if holdout.turn_directions is None else
+                f"; the turns, as `mmguq calibrate` predicts them, from a second fit of the same runs in which only the "
+                f"directions that leave the 35 deg turns unchanged are fitted ({holdout.turn_directions} fitted; the "
+                "set a calibrated file holds for turning circles)")
+             + ". Linearised leave-one-out from each fit; "
              "`python benchmarks/holdout_cv.py` refits for every run and compares every coefficient source. "
-             f"Mean absolute error: " + ", ".join(f"{kind_text(k)} {fixed(v, 2)}" for k, v in s["mae"].items())
+             "Mean absolute error: " + ", ".join(f"{kind_text(k)} {fixed(v, 2)}" for k, v in s["mae"].items())
              + f" (overshoots in deg, advance and tactical diameter in Lpp). The measured value lies inside its 95 % band "
              f"for {int(holdout.rows['inside'].sum())} of {s['n']} held-out indices ({100 * s['coverage']:.0f} %); "
              f"median overshoot band ±{fixed(s['median_halfwidth_deg'], 2)} deg.", ""]

@@ -2,7 +2,8 @@
 
 **Facility transfer** (:func:`surrogate.calibration.held_out.facility_transfer`): the index calibration fitted to
 HSVA's nine zig-zags only, with the job's least-squares prior, predicts MARIN's four runs (every index: measured,
-predicted, error, 95 % band with its parameter and model-form parts). HSVA ran no turn, so the turns' model form is
+predicted, error, 95 % band with its parameter and model-form parts); the turns, as ``mmguq calibrate`` predicts
+them, from the turn-neutral fit of the same runs. HSVA ran no turn, so the turns' model form is
 the stated discrepancy of an index kind no fitted run measured (the published experiment uncertainty, 2 degrees of
 freedom), and MARIN's zig-zags are steered with HSVA's reversal delay. One more fit of 9 runs: the full budget runs
 it, the quick one does not (and says so).
@@ -56,7 +57,7 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1,
     from reports.holdout import available_runs
     from surrogate.calibration.captive_prior import CaptivePrior
     from surrogate.calibration.held_out import facility_transfer
-    from surrogate.calibration.index_calibration import calibration_prior
+    from surrogate.calibration.index_calibration import DEFAULT_TURNS, calibration_prior
     from surrogate.calibration.index_targets import observation_kinds, simulate_indices
 
     targets, _ = available_runs(ship, folders)
@@ -75,7 +76,7 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1,
         out.note = "the facility transfer needs the HSVA and the MARIN runs; not all were found"
         return out
     t0 = time.perf_counter()
-    fit, rows = facility_transfer(ship, targets, prior, n_samples=n_samples, seed=seed)
+    fit, rows = facility_transfer(ship, targets, prior, n_samples=n_samples, seed=seed, turns=DEFAULT_TURNS)
     out.wall_s = time.perf_counter() - t0
     out.transfer, out.fitted = pd.DataFrame(rows), tuple(t.name for t in fit.targets)
     std = np.sqrt(np.diag(prior.covariance))
@@ -115,7 +116,9 @@ def transfer_section(comparison: CaptiveComparison | None, out, files: list) -> 
     return [title, "",
             f"The index calibration fitted to the {len(comparison.fitted)} HSVA zig-zags alone "
             f"({', '.join(comparison.fitted)}; prior: {comparison.prior}) predicts the MARIN runs, a facility it "
-            f"never saw ({comparison.wall_s:.1f} s). Turns: advance and tactical diameter within "
+            f"never saw ({comparison.wall_s:.1f} s; the turns, as `mmguq calibrate` predicts them, from the second fit "
+            "of the same runs in which only the directions that leave the 35 deg turns unchanged are fitted). "
+            "Turns: advance and tactical diameter within "
             f"{turns['error_pct'].abs().max():.1f} % (largest error), {int(turns['inside'].sum())} of {len(turns)} "
             f"inside their 95 % bands; 20/20 overshoots off by at most {(zigzags['predicted'] - zigzags['measured']).abs().max():.2f}"
             f" deg, {int(zigzags['inside'].sum())} of {len(zigzags)} inside. The published figure for the same "
@@ -126,20 +129,25 @@ def transfer_section(comparison: CaptiveComparison | None, out, files: list) -> 
             "measured (the published experiment uncertainty, ±0.1 Lpp, with 2 degrees of freedom: ±4.3 × 0.1 Lpp). "
             "MARIN's zig-zags are steered with HSVA's reversal delay (MARIN's own is unknown to this fit), each about "
             "its own approach course. Overshoots in deg, advance and tactical diameter in Lpp. "
-            "Table: [`validation_transfer.csv`](validation_transfer.csv).", ""] + _transfer_worse(comparison, worse)
+            "Table: [`validation_transfer.csv`](validation_transfer.csv).", ""] + _transfer_worse(
+                comparison, worse, bool(turns.eval("abs(predicted - measured) > captive_error").any()))
 
 
-def _transfer_worse(comparison: CaptiveComparison, worse: list[str]) -> list[str]:
+def _transfer_worse(comparison: CaptiveComparison, worse: list[str], turns_worse: bool) -> list[str]:
     """What the transfer predicts worse than the captive prior, and the reasons the data give."""
     if not worse:
         return ["No index of the transfer is predicted worse than by the captive prior.", ""]
-    text = (f"Worse than the captive prior: {', '.join(worse)}. The turns: no HSVA run is a turn, so the fit moves "
-            "them only with what the zig-zags ask for")
-    shift = (comparison.shifts or {}).get("gamma_R_minus")
-    if shift is not None:
-        moved = (shift[1] - shift[0]) / shift[2]
-        text += f" (gamma_R- from {fixed(shift[0], 3)} to {fixed(shift[1], 3)}, {moved:+.1f} prior std" + (
-            f", which {'widens' if moved > 0 else 'tightens'} the port turn)" if abs(moved) >= MATERIAL_SHIFT else ")")
+    text = f"Worse than the captive prior: {', '.join(worse)}."
+    if turns_worse:
+        text += (" The turns: no HSVA run is a turn, and the turn-neutral fit that predicts them leaves them at the "
+                 "captive prior's to first order; what differs from the prior's standard turn is the run's own "
+                 "approach speed and helm, and the fit's second-order effect on the turns")
+        shift = (comparison.shifts or {}).get("gamma_R_minus")
+        if shift is not None:
+            moved = (shift[1] - shift[0]) / shift[2]
+            text += (f" (the zig-zags' own fit moves gamma_R- from {fixed(shift[0], 3)} to {fixed(shift[1], 3)}, "
+                     f"{moved:+.1f} prior std" + (f", which would {'widen' if moved > 0 else 'tighten'} the port turn"
+                                                   if abs(moved) >= MATERIAL_SHIFT else "") + ")")
     text += "."
     delays = comparison.delays or {}
     if delays.get("MARIN") is not None:

@@ -24,6 +24,12 @@ Every reader and writer of coefficient files goes through this module. A file ho
     [discrepancy]                      # optional: model-form standard deviation per index kind (os1, os2, advance,
     os1 = 1.08                         # tactical_diameter), its dof in [calibration.discrepancy_dof]: uq.space.model_form
 
+    [manoeuvre_sets.turning]           # optional: another set for some manoeuvres (mmguq calibrate's per-kind fit)
+    manoeuvres = ["turning"]           # the manoeuvre keys it is for; description = "..." says why
+    coefficients = { Y_v = -0.31 }     # the values that differ from [coefficients]
+    covariance = { names, matrix }     # its own [covariance], [discrepancy] and [calibration] entries (replaced
+    discrepancy = { ... }              # whole; what it lacks is the main set's)
+
     [identification] / [calibration] / [space] ...   # provenance tables, kept as they are
 
 The uncertainty a reader uses is, in this order: ``[covariance]``, ``[ensemble]``, ``[bounds]``,
@@ -51,6 +57,10 @@ from mmg.io.fileio import write_text_atomic
 
 #: Tables with a meaning of their own; every other table is provenance, kept as read.
 STRUCTURED = ("coefficients", "covariance", "ensemble", "bounds", "discrepancy")
+MANOEUVRE_SETS = "manoeuvre_sets"
+"""The table of the sets some manoeuvres take instead of the main one (module docstring); kept in ``tables``."""
+_SET_PARTS = ("coefficients", "covariance", "discrepancy", "calibration")
+_SET_KEYS = ("manoeuvres", "description") + _SET_PARTS
 _TOP = ("name", "description", "system", "ship")
 _ENTRY_KEYS = ("value", "source", "status", "std")
 
@@ -112,6 +122,22 @@ class CoefficientFile:
             meta["discrepancy"] = dict(self.discrepancy)
         meta["sources"] = dict(self.sources)
         return meta
+
+    def manoeuvre_set(self, key: str | None) -> str | None:
+        """The name of the ``[manoeuvre_sets]`` entry the manoeuvre ``key`` takes (None: the main set)."""
+        for name, entry in self.tables.get(MANOEUVRE_SETS, {}).items():
+            if key is not None and key in entry.get("manoeuvres", ()):
+                return name
+        return None
+
+    def for_manoeuvre(self, key: str | None, where: str = "coefficient file") -> "CoefficientFile":
+        """The set the manoeuvre ``key`` takes: the ``[manoeuvre_sets]`` entry that names it, as a file of its own
+        (its values over the main ones; its covariance, discrepancy and calibration entries in place of the main
+        set's where it has them; no sets of its own), else this file."""
+        name = self.manoeuvre_set(key)
+        if name is None:
+            return self
+        return _set_file(self, name, self.tables[MANOEUVRE_SETS][name], where)
 
     def with_(self, **changes) -> "CoefficientFile":
         """A copy with some fields changed (:func:`dataclasses.replace`)."""
@@ -261,11 +287,47 @@ def parse(doc: dict, where: str = "coefficient file") -> CoefficientFile:
             if isinstance(doc.get(section), dict) and doc[section].get("ship"):
                 ship = doc[section]["ship"]
                 break
-    return CoefficientFile(
+    cf = CoefficientFile(
         coefficients=coefficients, name=str(doc.get("name", "")), description=str(doc.get("description", "")),
         system=str(doc.get("system", "prime-II")), ship=None if ship is None else str(ship),
         sources=sources, status=status, std=std, covariance=covariance, ensemble=ensemble, bounds=bounds,
         discrepancy=discrepancy, extra=extra, header=header, tables=tables)
+    sets = tables.get(MANOEUVRE_SETS, {})
+    if not isinstance(sets, dict):
+        raise CoefficientFileError(f"{where}: [{MANOEUVRE_SETS}] must be a table of sets")
+    taken = {}
+    for name, entry in sets.items():
+        _set_file(cf, name, entry, where)  # each set checked now: an error names the file and the set
+        for key in entry["manoeuvres"]:
+            if key in taken:
+                raise CoefficientFileError(f"{where}: [{MANOEUVRE_SETS}] names the manoeuvre {key!r} in two sets "
+                                           f"({taken[key]}, {name}): each manoeuvre takes one")
+            taken[key] = name
+    return cf
+
+
+def _set_file(cf: CoefficientFile, name: str, entry, where: str) -> CoefficientFile:
+    """The file of ``cf``'s ``[manoeuvre_sets.<name>]`` (:meth:`CoefficientFile.for_manoeuvre`), checked as a file is."""
+    at = f"{where}: [{MANOEUVRE_SETS}.{name}]"
+    if not isinstance(entry, dict):
+        raise CoefficientFileError(f"{at} must be a table")
+    unknown = [k for k in entry if k not in _SET_KEYS]
+    keys = entry.get("manoeuvres")
+    if unknown or not isinstance(keys, list) or not keys or not all(isinstance(k, str) for k in keys):
+        raise CoefficientFileError(f"{at} needs manoeuvres = [manoeuvre keys, ...] and may hold "
+                                   f"{', '.join(_SET_KEYS[1:])}" + (f"; unknown: {', '.join(unknown)}" if unknown else ""))
+    doc = {"name": f"{cf.name} [{MANOEUVRE_SETS}.{name}]", "description": str(entry.get("description", cf.description)),
+           "system": cf.system, **({"ship": cf.ship} if cf.ship else {}), **cf.header,
+           "coefficients": {**cf.values, **entry.get("coefficients", {})},
+           **{k: v for k, v in cf.tables.items() if k != MANOEUVRE_SETS}}
+    for part, own in (("covariance", cf.covariance), ("discrepancy", dict(cf.discrepancy) or None)):
+        if part in entry:
+            doc[part] = entry[part]
+        elif own is not None:
+            doc[part] = own if part == "discrepancy" else {"names": list(own[0]), "matrix": own[1].tolist()}
+    if "calibration" in entry:
+        doc["calibration"] = {**cf.tables.get("calibration", {}), **entry["calibration"]}
+    return parse(doc, at)
 
 
 def _legacy_posterior(cal: dict, where: str):

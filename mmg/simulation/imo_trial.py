@@ -71,12 +71,13 @@ def imo_runs() -> list:
     return [m for cls in registry().values() for m in cls.imo_runs()]
 
 
-def imo_trial(ship: Ship, coefficients=None, **options) -> ImoTrial:
+def imo_trial(ship: Ship, coefficients=None, by_manoeuvre=None, **options) -> ImoTrial:
     """Simulate every run of :func:`imo_runs` for ``ship`` (``coefficients``: a batch, default the ship's set;
-    ``options``: of :func:`mmg.simulation.simulate.simulate`) and take their indices."""
+    ``by_manoeuvre``: ``{manoeuvre key: coefficients}`` that a manoeuvre takes instead, a calibrated file's turning
+    set for example; ``options``: of :func:`mmg.simulation.simulate.simulate`) and take their indices."""
     runs, found, sides, kinds = {}, {}, {}, {}
     for manoeuvre in imo_runs():
-        traj = simulate(ship, coefficients, manoeuvre, **options)
+        traj = simulate(ship, (by_manoeuvre or {}).get(manoeuvre.key, coefficients), manoeuvre, **options)
         name = run_name(traj.attrs)
         runs[name], found[name], kinds[name] = traj, run_indices(traj), type(manoeuvre)
         sides[name] = traj.attrs.get("first_rudder") if traj.attrs.get("first_rudder") in SIDES else None

@@ -36,7 +36,7 @@ def _calibrate_indices(args) -> int:
     """``--method indices`` (:func:`surrogate.index_fit.run_index_calibration`)."""
     import mmg
     from reports.calibration_summary import format_index_calibration
-    from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE, run_index_calibration
+    from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE, DEFAULT_TURNS, run_index_calibration
     from surrogate.calibration.index_fit import RUN_STEERING
 
     given = [option for option, value in (("--parameters", args.parameters), ("--prior-std", args.prior_std))
@@ -59,7 +59,7 @@ def _calibrate_indices(args) -> int:
             fit, predict, ship=mmg.load_ship(args.ship), folders=args.free_running,
             prior=args.prior or "hmri", prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
             out=args.out, seed=args.seed, n_samples=args.samples, asymmetry=asymmetry, fit_options=steering,
-            unmeasured=args.unmeasured or "published")
+            unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS)
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_index_calibration(report))
@@ -79,7 +79,7 @@ def _asymmetry_terms(text: str | None) -> tuple[str, ...]:
     return terms
 
 
-INDEX_ONLY = ("heading_reference", "neutral_helm", "asymmetry", "unmeasured")
+INDEX_ONLY = ("heading_reference", "neutral_helm", "asymmetry", "unmeasured", "turns")
 """Options of the index fit that --method replay does not take."""
 
 
@@ -144,6 +144,11 @@ def add_calibrate_parser(sub) -> None:
                      help="indices: the model-form discrepancy of an index kind no fitted run measured: published "
                           "(default: the published experiment uncertainty, 2 degrees of freedom), ratio (the measured "
                           "kinds' discrepancy relative to theirs), zero (parameter band only)")
+    cal.add_argument("--turns", choices=("turn-neutral", "calibrated"), default=None,
+                     help="indices: which set predicts turning circles: turn-neutral (default, chosen by leave-one-run-"
+                          "out), a second fit of the same runs in which only the directions that leave the 35 deg "
+                          "turns unchanged are fitted, written to the file as [manoeuvre_sets.turning], which turning "
+                          "circles simulated from the file take; calibrated, the main set (one fit)")
     cal.add_argument("--parameters", default=None,
                      help="replay: coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
     cal.add_argument("--ship", default="kvlcc2-l7", help=ship_help())

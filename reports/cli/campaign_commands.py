@@ -35,13 +35,13 @@ def _uq_inputs(args):
     from uq.space.environment import with_environment
     from uq.space.options import space_and_model_form
 
-    ship = load_ship(args)
     manoeuvre = manoeuvre_from_args(args, STUDY_DEFAULTS)
+    ship = load_ship(args, manoeuvre.key)
     environment, ranges = environment_from_args(args, ranges=True)
     space, model_form = space_and_model_form(
         ship.coefficients, manoeuvre.default_outputs(), spread=args.spread, path=args.from_file,
         kind=args.distribution, parameters=None if args.parameters is None else args.parameters.split(","),
-        model_form=not args.no_model_form, model_terms=getattr(manoeuvre, "model_terms", ()))
+        model_form=not args.no_model_form, model_terms=getattr(manoeuvre, "model_terms", ()), manoeuvre=manoeuvre.key)
     space = with_environment(space, ship, environment, ranges)
     workdir = args.workdir if args.workdir else Path(str(args.out) + ".parts")
     if workdir.exists() and not workdir.is_dir():

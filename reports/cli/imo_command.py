@@ -3,7 +3,7 @@ verdict (:func:`mmg.simulation.imo_trial.imo_trial`)."""
 
 from __future__ import annotations
 
-from reports.cli.options import add_ship_and_set, load_ship
+from reports.cli.options import add_ship_and_set, load_ship, ship_for_manoeuvre
 from reports.cli.printing import json_text, print_table
 
 
@@ -20,12 +20,15 @@ def _criterion_row(c: dict) -> tuple[str, str]:
 
 def cmd_imo(args) -> int:
     from mmg.indices.scaling import run_scale
-    from mmg.simulation.imo_trial import imo_trial
+    from mmg.simulation.imo_trial import imo_runs, imo_trial
     from mmg.simulation.simulate import Execution
     from reports.cli.simulate_commands import _index_values, run_description
 
     ship = load_ship(args)
-    trial = imo_trial(ship, n_P=args.rps, rudder_rate_deg_s=args.rudder_rate, execution=Execution("numpy"))
+    # each manoeuvre with the file's set for it (a calibrated file's turning set for the turns)
+    own = {key: ship_for_manoeuvre(args, ship, key) for key in dict.fromkeys(m.key for m in imo_runs())}
+    trial = imo_trial(ship, by_manoeuvre={k: s.coefficients for k, s in own.items() if s is not ship},
+                      n_P=args.rps, rudder_rate_deg_s=args.rudder_rate, execution=Execution("numpy"))
     verdict = trial.verdict()
     first = next(iter(trial.runs.values()))
     runs = {}

@@ -54,8 +54,9 @@ def ship_file_name(ship: str) -> str:
     return ship
 
 
-def load_ship(args):
-    """The ship of :func:`ship_name` with the ``--coefficients`` set."""
+def load_ship(args, manoeuvre: str | None = None):
+    """The ship of :func:`ship_name` with the ``--coefficients`` set: for the manoeuvre key ``manoeuvre``, the
+    file's set for it where it has one (a calibrated file's turning set: :mod:`mmg.io.coeffile`), said on stderr."""
     import mmg
 
     name = ship_name(args)
@@ -67,7 +68,25 @@ def load_ship(args):
         raise
     if getattr(args, "ship", None) is None and name != DEFAULT_SHIP:
         print(f"mmguq: note: ship {name}, as the coefficient file records (--ship to choose another)", file=sys.stderr)
-    return ship
+    return ship_for_manoeuvre(args, ship, manoeuvre)
+
+
+def ship_for_manoeuvre(args, ship, manoeuvre: str | None):
+    """``ship`` (of :func:`load_ship`) with the ``--coefficients`` file's set for the manoeuvre key ``manoeuvre``
+    where the file has one (:meth:`mmg.io.coeffile.CoefficientFile.for_manoeuvre`), said on stderr; else ``ship``."""
+    path = getattr(args, "coefficients", None)
+    if manoeuvre is None or path is None or Path(path).suffix != ".toml" or not Path(path).is_file():
+        return ship
+    from mmg.io import coeffile
+
+    cf = coeffile.read(path)
+    chosen = cf.manoeuvre_set(manoeuvre)
+    if chosen is None:
+        return ship
+    print(f"mmguq: note: the {manoeuvre} manoeuvre takes {path}'s [{coeffile.MANOEUVRE_SETS}.{chosen}] "
+          f"({cf.tables[coeffile.MANOEUVRE_SETS][chosen].get('description', 'the set for it')})", file=sys.stderr)
+    return ship.with_coefficients(ship.coefficients.replace(**cf.for_manoeuvre(manoeuvre, path).values),
+                                  f"{path} [{coeffile.MANOEUVRE_SETS}.{chosen}]")
 
 
 def manoeuvre_from_args(args, defaults: dict | None = None):

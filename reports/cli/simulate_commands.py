@@ -100,8 +100,8 @@ def cmd_simulate(args) -> int:
     from mmg.io.fileio import save_netcdf
     from reports import manoeuvre_plots as plots
 
-    ship = load_ship(args)
     manoeuvre = manoeuvre_from_args(args)
+    ship = load_ship(args, manoeuvre.key)
     # the runs of the manoeuvre's trial (a pull-out's: one to each side), the one asked for first
     runs = {name: _simulate_one(ship, args, m) for name, m in manoeuvre.trial_runs().items()}
     traj = next(iter(runs.values()))

@@ -6,6 +6,11 @@ the fitted and held-out runs, and writes the calibrated set (:func:`calibration_
 posterior as ``[covariance]`` and the model-form discrepancy as ``[discrepancy]``; it warns about each
 calibrated coefficient outside its plausibility range (:mod:`mmg.io.plausibility`), and the file records them
 (``[plausibility]``).
+
+The turns are predicted per kind by default (:data:`DEFAULT_TURNS`): from a second fit of the same runs in which only
+the directions that leave the 35 deg turns unchanged are fitted, the zig-zags from the calibrated set. The file holds
+that second set as ``[manoeuvre_sets.turning]`` (:mod:`mmg.io.coeffile`), which every turning circle simulated from
+the file takes (``mmguq simulate``, ``montecarlo`` and ``sobol --from``); every other manoeuvre takes the main set.
 """
 
 from __future__ import annotations
@@ -18,7 +23,7 @@ from mmg.coefficients import ASYMMETRY
 from mmg.io.plausibility import check_identified, implausible_coefficients, plausibility_table
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
-from surrogate.calibration.held_out import summarise
+from surrogate.calibration.held_out import TURN_TREATMENTS, summarise
 from surrogate.calibration.index_fit import FITTED, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import predict_targets
 from surrogate.calibration.index_targets import target_of
@@ -30,6 +35,19 @@ HSVA runs (benchmarks/holdout_cv.py: 6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1
 least-squares covariance holds the regressions' noise only, not how far a free-running model is
 from the captive one."""
 
+
+DEFAULT_TURNS = "turn-neutral"
+"""How calibrate predicts turning circles (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`): from the
+turn-neutral fit of the same runs. Chosen by leave-one-run-out over the 13 MARIN and HSVA runs
+(benchmarks/holdout_cv.py ``@per-kind`` against the calibrated set itself): advance and tactical diameter MAE 0.059 /
+0.088 Lpp against 0.105 / 0.271 (the captive prior's 0.126 / 0.133), the overshoots, coverage and band ratio
+unchanged, interval score 4.63 / 5.00 / 5.22 against 4.67 / 5.07 / 5.29 at band seeds 1 / 2 / 3. With one turn per
+side, the held-out turn is predicted from the other side's, which the fitted asymmetry gets the wrong way round; the
+zig-zags' information on the turns does not transfer, so the turns keep the captive prior's."""
+TURN_RULE = ("turning circles take the turn-neutral fit of the same runs (only the coefficient directions that leave "
+             "the 35 deg turns unchanged fitted): leave-one-run-out over the MARIN and HSVA runs predicts the turns "
+             "better so (advance and TD MAE 0.059 / 0.088 Lpp against 0.105 / 0.271 from the main set)")
+"""What ``[manoeuvre_sets.turning]`` says of itself."""
 
 BAND_FLOOR = 1e-6
 """The share of the prior's variance :func:`band_covariance` keeps in the directions the runs did not determine, so
@@ -66,11 +84,32 @@ def calibration_prior(prior, ship: Ship, *, seed: int = 1, prior_scale: float = 
     return base.extended(FITTED).subset(FITTED + tuple(asymmetry)).scaled(prior_scale)
 
 
-def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
+def _band_table(fit: IndexFit) -> dict:
+    return {"names": list(fit.names), "matrix": band_covariance(fit).tolist(),
+            "meaning": "the coefficients' covariance calibrate's index bands vary with the "
+                       "[discrepancy]: the posterior in the fitted directions, "
+                       f"{BAND_FLOOR:g} x the prior in the others (mmguq montecarlo and sobol "
+                       "--from use it with the model form, [covariance] without)"}
+
+
+def turning_set(turn_fit: IndexFit) -> dict:
+    """``[manoeuvre_sets.turning]`` of a calibrated file: the turn-neutral fit's values, posterior, discrepancy and
+    band covariance (:data:`TURN_RULE`)."""
+    return {"manoeuvres": ["turning"], "description": TURN_RULE,
+            "coefficients": {n: float(v) for n, v in zip(turn_fit.names, turn_fit.mean)},
+            "covariance": {"names": list(turn_fit.names), "matrix": turn_fit.covariance.tolist()},
+            "discrepancy": {k: float(v) for k, v in turn_fit.discrepancy.items()},
+            "calibration": {"fitted_directions": int(turn_fit.directions.shape[1]),
+                            "discrepancy_dof": {k: float(v) for k, v in turn_fit.dof.items()},
+                            "band_covariance": _band_table(turn_fit), "notes": list(turn_fit.notes)}}
+
+
+def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, turn_fit: IndexFit | None = None):
     """The fitted set as a coefficient file (:mod:`mmg.io.coeffile`): the posterior as ``[covariance]``,
     the discrepancy per index kind as ``[discrepancy]`` (std, with its degrees of freedom in
     ``[calibration.discrepancy_dof]``), the covariance the bands vary with it (``[calibration.band_covariance]``,
-    :func:`band_covariance`), the facilities' steering procedures and the fit's provenance."""
+    :func:`band_covariance`), the facilities' steering procedures and the fit's provenance; ``turn_fit``, the set the
+    turning circles take (:func:`turning_set`), as ``[manoeuvre_sets.turning]``."""
     from mmg.io import coeffile
 
     prior_std = np.sqrt(np.diag(fit.prior.covariance))
@@ -83,11 +122,7 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
         "seed": int(seed), "fitted_directions": int(fit.directions.shape[1]),
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy_dof": {k: float(v) for k, v in fit.dof.items()},
-        "band_covariance": {"names": list(fit.names), "matrix": band_covariance(fit).tolist(),
-                            "meaning": "the coefficients' covariance calibrate's index bands vary with the "
-                                       "[discrepancy]: the posterior in the fitted directions, "
-                                       f"{BAND_FLOOR:g} x the prior in the others (mmguq montecarlo and sobol "
-                                       "--from use it with the model form, [covariance] without)"},
+        "band_covariance": _band_table(fit), "turns": "calibrated" if turn_fit is None else DEFAULT_TURNS,
         "procedures": {f: vars(p) for f, p in fit.procedures.items()},
         "steering": dict(fit.steering), "options": _plain(fit.options), "notes": list(fit.notes),
     }
@@ -96,11 +131,13 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int):
         description=(f"{ship.coefficient_set} with {', '.join(fit.names)} fitted to the indices of free-running runs "
                      f"{', '.join(runs)}. [covariance]: the posterior in the directions the runs determine, the prior "
                      "in the others (what is known of the coefficients); calibrate's index bands vary the determined "
-                     "directions only and add the model-form [discrepancy], which holds what the others get wrong"),
+                     "directions only and add the model-form [discrepancy], which holds what the others get wrong"
+                     + ("" if turn_fit is None else f". [manoeuvre_sets.turning]: {TURN_RULE}")),
         ship=ship.name, sources=sources, status={n: "calibrated" if n in fit.names else "prior" for n in sources},
         std={n: float(s) for n, s in zip(fit.names, fit.std)}, covariance=(fit.names, fit.covariance),
         discrepancy={k: float(v) for k, v in fit.discrepancy.items()},
-        tables={"calibration": calibration, "plausibility": plausibility_table(fit.coefficients().to_dict())})
+        tables={"calibration": calibration, "plausibility": plausibility_table(fit.coefficients().to_dict()),
+                **({} if turn_fit is None else {coeffile.MANOEUVRE_SETS: {"turning": turning_set(turn_fit)}})})
 
 
 def check_run_lists(fit_runs: Sequence[str], predict_runs: Sequence[str] = ()) -> list[str]:
@@ -118,7 +155,8 @@ def check_run_lists(fit_runs: Sequence[str], predict_runs: Sequence[str] = ()) -
 def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] = (), *, ship: Ship,
                           folders=None, prior="hmri", prior_scale: float = DEFAULT_PRIOR_SCALE, out=None,
                           seed: int = 1, n_samples: int = 200, asymmetry: Sequence[str] = (),
-                          fit_options: dict | None = None, unmeasured: str = "published") -> dict:
+                          fit_options: dict | None = None, unmeasured: str = "published",
+                          turns: str = DEFAULT_TURNS) -> dict:
     """Fit ``fit_runs`` (names or files, :func:`mmg.io.runs.find_run`), predict ``predict_runs``
     with bands; write the calibrated set to ``out``. Returns a plain report (JSON-ready).
 
@@ -126,7 +164,9 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     validation does not keep them); ``fit_options``: keyword arguments of
     :func:`~surrogate.calibration.index_fit.fit_indices` (its steering defaults to
     :data:`~surrogate.calibration.index_fit.RUN_STEERING`); ``unmeasured``: the discrepancy rule of an index kind
-    no fitted run measured (:func:`~surrogate.calibration.index_prediction.unmeasured_discrepancy`)."""
+    no fitted run measured (:func:`~surrogate.calibration.index_prediction.unmeasured_discrepancy`); ``turns``: how
+    the turning circles are predicted and which set the file gives them (:data:`DEFAULT_TURNS`, ``"calibrated"``: the
+    main set, one fit)."""
     from mmg.io import coeffile
     from mmg.io.runs import read_run_for
 
@@ -138,38 +178,68 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     base = calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry)
     runs = {n: read_run_for(n, ship.particulars.Lpp, folders) for n in dict.fromkeys(fit_runs + predict_runs)}
     targets = {n: target_of(r, n) for n, r in runs.items()}
-    fit = fit_indices(ship, [targets[n] for n in fit_runs], base, **(fit_options or {}))
+    if turns not in TURN_TREATMENTS:
+        raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
+    options = dict(fit_options or {})
+    if turns != "calibrated" and options.get("turn_neutral"):
+        raise ValueError("turn_neutral=True makes the main set turn-neutral; per-kind turns (turns="
+                         f"{turns!r}) add a turn-neutral set beside it: give turns='calibrated' with it")
+    fitted_targets = [targets[n] for n in fit_runs]
+    fit = fit_indices(ship, fitted_targets, base, **options)
+    turn_fit = (fit_indices(ship, fitted_targets, base, **{**options, "turn_neutral": True})
+                if turns != "calibrated" else None)
     check_identified(fit.coefficients().to_dict(), "calibrated set")  # warns about each coefficient outside its
     # plausibility range
-    fitted, predicted = (predict_targets(ship, fit, [targets[n] for n in names], n_samples=n_samples, seed=seed,
-                                         unmeasured=unmeasured).rows if names else []
-                         for names in (fit_runs, predict_runs))
+    if turn_fit is not None:
+        check_identified(turn_fit.coefficients().to_dict(), "calibrated turning set")
+
+    def rows_of(names):
+        some = [targets[n] for n in names]
+        by_fit = [(fit, [t for t in some if turn_fit is None or t.manoeuvre != "turning"])]
+        if turn_fit is not None:
+            by_fit.append((turn_fit, [t for t in some if t.manoeuvre == "turning"]))
+        rows = [{**r, "set": "turning" if f is turn_fit else "main"} for f, ts in by_fit if ts
+                for r in predict_targets(ship, f, ts, n_samples=n_samples, seed=seed, unmeasured=unmeasured).rows]
+        order = {n: k for k, n in enumerate(names)}
+        return sorted(rows, key=lambda r: order[r["run"]])
+
+    fitted, predicted = rows_of(fit_runs), rows_of(predict_runs)
     prior_rows = predict_targets(ship, None, list(targets.values()), prior=base, n_samples=n_samples, seed=seed).rows
     prior_point = {(r["run"], r["kind"]): r["predicted"] for r in prior_rows}
     for row in fitted + predicted:
         row["prior"] = prior_point[(row["run"], row["kind"])]
     for row in predicted:
         row["held_out"] = row["run"] not in both
-    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both)
+    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both, turn_fit)
     if out is not None:
-        report["out"] = str(coeffile.write(out, calibration_file(fit, ship, fit_runs, seed)))
+        report["out"] = str(coeffile.write(out, calibration_file(fit, ship, fit_runs, seed, turn_fit)))
     return report
 
 
-def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_runs, seed, fitted, predicted,
-            both) -> dict:
-    """calibrate's report (JSON-ready); ``both``: the runs fitted and predicted (not held-out tests)."""
-    held_out = [row for row in predicted if row["held_out"]]
+def _estimate(fit: IndexFit, base: CaptivePrior) -> list[dict]:
     prior_std = np.sqrt(np.diag(base.covariance))
+    return [{"name": n, "prior": float(base.mean[j]), "estimate": float(fit.mean[j]), "std": float(fit.std[j]),
+             "prior_std": float(prior_std[j]), "drift": float((fit.mean[j] - base.mean[j]) / prior_std[j])}
+            for j, n in enumerate(fit.names)]
+
+
+def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_runs, seed, fitted, predicted,
+            both, turn_fit: IndexFit | None = None) -> dict:
+    """calibrate's report (JSON-ready); ``both``: the runs fitted and predicted (not held-out tests); ``turn_fit``:
+    the set the turning circles take (None: the main set)."""
+    held_out = [row for row in predicted if row["held_out"]]
     steering = ("each zig-zag checked about its own approach course" if fit.steering["heading_reference"] == "course"
                 else "each zig-zag checked about its facility's mean heading offset")
     helm = ("each run's rudder neutral angle the helm it held on its approach" if fit.steering["neutral_helm"]
             else "no neutral helm")
     return {
         "ship": ship.name, "prior": base.label, "fit_runs": fit_runs, "predict_runs": predict_runs, "seed": seed,
-        "estimate": [{"name": n, "prior": float(base.mean[j]), "estimate": float(fit.mean[j]),
-                      "std": float(fit.std[j]), "prior_std": float(prior_std[j]),
-                      "drift": float((fit.mean[j] - base.mean[j]) / prior_std[j])} for j, n in enumerate(fit.names)],
+        "estimate": _estimate(fit, base),
+        "turns": {"treatment": "calibrated", "rule": "turning circles take the main set"} if turn_fit is None else {
+            "treatment": DEFAULT_TURNS, "rule": TURN_RULE, "estimate": _estimate(turn_fit, base),
+            "fitted_directions": int(turn_fit.directions.shape[1]), "discrepancy": dict(turn_fit.discrepancy),
+            "discrepancy_dof": dict(turn_fit.dof),
+            "plausibility": implausible_coefficients(turn_fit.coefficients().to_dict())},
         "fitted_directions": int(fit.directions.shape[1]),
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy": dict(fit.discrepancy), "discrepancy_dof": dict(fit.dof),
@@ -182,7 +252,9 @@ def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_run
             "bands: posterior parameter uncertainty plus the model-form discrepancy estimated from the fitted runs' "
             "leverage-corrected residuals (surrogate.calibration.index_fit); an index kind no fitted run measured "
             "gets a stated discrepancy (its row's discrepancy_source)",
-            f"steering: each facility's measured reversal delay; {steering}; {helm}"] + ([
+            f"steering: each facility's measured reversal delay; {steering}; {helm}",
+            "turns: " + (TURN_RULE + " (rows with set 'turning'; the file's [manoeuvre_sets.turning])"
+                         if turn_fit is not None else "from the main set (--turns calibrated)")] + ([
             f"{', '.join(both)}: fitted and predicted, so not a held-out test (held_out false; left out of "
             "summary_predicted)"] if both else []),
     }

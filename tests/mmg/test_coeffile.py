@@ -153,3 +153,77 @@ def test_montecarlo_from_an_identified_and_a_calibrated_file(tmp_path, l7, capsy
     space = ParameterSpace.from_file(calibrated, base=l7.coefficients)
     draws = space.sample(4000, seed=2).column("Y_v")
     assert draws.std() == pytest.approx(0.01, rel=0.05) and draws.mean() == pytest.approx(-0.30, abs=0.001)
+
+
+def _set_file(l7, **turning) -> coeffile.CoefficientFile:
+    """A calibrated-like file with a turning set: its own Y_v, N_r, covariance and discrepancy."""
+    cov = np.diag([1e-4, 4e-6])
+    entry = {"manoeuvres": ["turning"], "description": "the turns' own set",
+             "coefficients": {"Y_v": -0.33, "N_r": -0.051},
+             "covariance": {"names": ["Y_v", "N_r"], "matrix": (0.5 * cov).tolist()},
+             "discrepancy": {"tactical_diameter": 0.09},
+             "calibration": {"discrepancy_dof": {"tactical_diameter": 4.0}}, **turning}
+    return coeffile.CoefficientFile(l7.coefficients, name="cal", ship="kvlcc2-l7", covariance=(("Y_v", "N_r"), cov),
+                                    discrepancy={"os1": 1.0, "tactical_diameter": 0.2},
+                                    tables={"calibration": {"discrepancy_dof": {"os1": 6.0, "tactical_diameter": 5.0},
+                                                            "seed": 3},
+                                            coeffile.MANOEUVRE_SETS: {"turning": entry}})
+
+
+def test_a_manoeuvre_takes_the_set_that_names_it(tmp_path, l7):
+    """[manoeuvre_sets.turning]: a turning circle takes its values over the main ones and its own covariance,
+    discrepancy and dof; the calibration entries it lacks are the main set's; every other manoeuvre (and none)
+    takes the main set; the sets survive a round trip."""
+    path = coeffile.write(tmp_path / "cal.toml", _set_file(l7))
+    cf = coeffile.read(path)
+    assert cf.manoeuvre_set("turning") == "turning" and cf.manoeuvre_set("zigzag") is None
+    assert cf.for_manoeuvre("zigzag") is cf and cf.for_manoeuvre(None) is cf
+    turn = cf.for_manoeuvre("turning", str(path))
+    values = turn.values
+    assert values["Y_v"] == -0.33 and values["N_r"] == -0.051
+    assert {n: v for n, v in values.items() if n not in ("Y_v", "N_r")} == {
+        n: v for n, v in l7.coefficients.to_dict().items() if n not in ("Y_v", "N_r")}
+    np.testing.assert_array_equal(turn.covariance[1], 0.5 * cf.covariance[1])
+    assert dict(turn.discrepancy) == {"tactical_diameter": 0.09}
+    assert turn.tables["calibration"] == {"discrepancy_dof": {"tactical_diameter": 4.0}, "seed": 3}
+    assert coeffile.MANOEUVRE_SETS not in turn.tables and turn.name == "cal [manoeuvre_sets.turning]"
+
+
+@pytest.mark.parametrize("turning, message", [
+    ({"manoeuvres": []}, r"\[manoeuvre_sets.turning\] needs manoeuvres = \[manoeuvre keys"),
+    ({"colour": "red"}, "unknown: colour"),
+    ({"coefficients": {"Y_vv": 0.1}}, r"manoeuvre_sets.turning\]: unknown coefficient name 'Y_vv'"),
+    ({"covariance": {"names": ["Y_v", "N_r"], "matrix": [[1e-4, 0.0], [1.0, 4e-6]]}}, "not symmetric"),
+])
+def test_a_bad_manoeuvre_set_names_the_file_and_the_set(tmp_path, l7, turning, message):
+    path = tmp_path / "cal.toml"
+    path.write_text(coeffile.dumps(_set_file(l7, **turning)))
+    with pytest.raises(coeffile.CoefficientFileError, match=f"{path}.*{message}"):
+        coeffile.read(path)
+
+
+def test_a_manoeuvre_in_two_sets_is_refused(tmp_path, l7):
+    cf = _set_file(l7)
+    sets = cf.tables[coeffile.MANOEUVRE_SETS]
+    two = cf.with_(tables={**cf.tables, coeffile.MANOEUVRE_SETS: {**sets, "other": {"manoeuvres": ["turning"]}}})
+    path = tmp_path / "cal.toml"
+    path.write_text(coeffile.dumps(two))
+    with pytest.raises(coeffile.CoefficientFileError, match="names the manoeuvre 'turning' in two sets"):
+        coeffile.read(path)
+
+
+def test_a_turning_space_from_the_file_is_the_turning_set(tmp_path, l7):
+    """``--from`` for a turning circle (space_and_model_form with its key): the base at the turning set's values,
+    its model form from the set's discrepancy and dof, named after the set; a zig-zag's from the main set."""
+    from uq.space.options import space_and_model_form
+
+    path = coeffile.write(tmp_path / "cal.toml", _set_file(l7))
+    outputs = ("tactical_diameter_lpp", "overshoot_1_deg")
+    space, form = space_and_model_form(l7.coefficients, outputs, path=path, manoeuvre="turning")
+    assert space.base.to_dict()["Y_v"] == -0.33 and space.base.to_dict()["N_r"] == -0.051
+    term = form.term("tactical_diameter_lpp")
+    assert (term.std, term.dof) == (0.09, 4.0) and "cal.toml [manoeuvre_sets.turning]" in term.source
+    assert form.term("overshoot_1_deg") is None
+    main_space, main_form = space_and_model_form(l7.coefficients, outputs, path=path, manoeuvre="zigzag")
+    assert main_space.base.to_dict()["Y_v"] == l7.coefficients.to_dict()["Y_v"]
+    assert (main_form.term("tactical_diameter_lpp").std, main_form.term("overshoot_1_deg").std) == (0.2, 1.0)

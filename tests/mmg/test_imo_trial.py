@@ -68,3 +68,15 @@ def test_a_new_manoeuvre_class_with_imo_tests_joins_the_trial(l7):
         REGISTERED.pop("probe_turn", None)
     assert not any(type(m).__name__ == "ProbeTurn" for m in imo_runs())
     assert np.isfinite(found.criteria().set_index("criterion").loc["advance", "value"])
+
+
+def test_a_manoeuvre_takes_its_own_coefficients(l7):
+    """``by_manoeuvre``: the turning runs with the set given for them (a calibrated file's turning set), every other
+    run with the ship's: each run as a trial run wholly with that set."""
+    other = l7.coefficients.replace(N_r=l7.coefficients.to_dict()["N_r"] * 1.2)
+    mixed = imo_trial(l7, by_manoeuvre={"turning": other})
+    own, turned = imo_trial(l7), imo_trial(l7, other)
+    for name, kind in mixed.kinds.items():
+        expected = turned if kind.key == "turning" else own
+        np.testing.assert_array_equal(mixed.runs[name].psi.values, expected.runs[name].psi.values)
+    assert {k.key for k in mixed.kinds.values()} >= {"turning", "zigzag"}

@@ -292,6 +292,7 @@ CLI_CASES = [
     (("calibrate", "--fit", "tc_35", "--asymmetry", "Y_Q0"), "--asymmetry"),
     (("calibrate", "--fit", "tc_35", "--asymmetry", "delta_0"), "--no-neutral-helm"),
     (("calibrate", "--method", "replay", "--fit", "tc_35", "--heading-reference", "course"), "--heading-reference"),
+    (("calibrate", "--method", "replay", "--fit", "tc_35", "--turns", "calibrated"), "--turns"),
 ]
 
 

@@ -82,7 +82,8 @@ def test_montecarlo_from_calibrate_reproduces_calibrates_band(tmp_path, capsys):
     """On the measured runs: ``mmguq calibrate --fit tc_35,tc_-35,zz_20,zz_-20,hsva_10_05,hsva_20_05 --predict tc_-35
     --out cal.toml``, then ``mmguq montecarlo --from cal.toml --rudder 35``: the tactical diameter's 95 % band
     within +-15 % of calibrate's half-width for tc_-35 (issue 21; before, montecarlo ignored [discrepancy]). The two
-    simulate the turn at slightly different speeds (calibrate at the run's approach speed)."""
+    simulate the turn at slightly different speeds (calibrate at the run's approach speed). Both take the file's
+    turning set (calibrate's per-kind turns): calibrate's tc_-35 rows say so, and montecarlo's bands name it."""
     import json
 
     if not (data_dir() / "kvlcc2" / "free_running").exists():
@@ -99,10 +100,12 @@ def test_montecarlo_from_calibrate_reproduces_calibrates_band(tmp_path, capsys):
     assert any(line.startswith("coefficient x_H") for line in report["plausibility"])
     assert coeffile.read(cal).tables["plausibility"]["outside"] == ["x_H"]
     row = next(r for r in report["predicted"] if r["run"] == "tc_-35" and r["kind"] == "tactical_diameter")
+    assert row["set"] == "turning" and coeffile.read(cal).manoeuvre_set("turning") == "turning"
     out = tmp_path / "mc.nc"
     assert main(["montecarlo", "--from", str(cal), "--rudder", "35", "--n", "2000", "--out", str(out),
                  "--chunk-size", "1000", "--no-progress"]) == 0
     s = xr.open_dataset(out).sel(output="tactical_diameter_lpp")
+    assert "cal.toml [manoeuvre_sets.turning] [discrepancy] tactical_diameter" in str(s["band_contents"].values)
     halfwidth = (float(s["interval_95_high"]) - float(s["interval_95_low"])) / 2
     assert halfwidth == pytest.approx(row["halfwidth"], rel=0.15), (halfwidth, row["halfwidth"])
 

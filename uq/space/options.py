@@ -33,13 +33,15 @@ def space_from_options(
     kind: str | None = None,
     parameters: Iterable[str] | None = None,
     model_terms: Iterable[str] = (),
+    manoeuvre: str | None = None,
 ) -> ParameterSpace:
     """The space a command line describes: ``--from FILE`` (its uncertainty; ``--spread`` around its values only
     where it states none), else ``--spread`` around ``base`` (``kind``, ``--distribution``: uniform by default);
     ``--parameters`` (names or groups) limits what varies (the rest are fixed; a correlated space is conditioned on
     them, see :meth:`ParameterSpace.fix`). An option that does not apply is an error. ``model_terms``: the extension
     coefficients of the manoeuvre's model (``Stopping.model_terms``), varied over their stated ranges
-    (:func:`with_model_terms`) unless ``parameters`` leaves them out."""
+    (:func:`with_model_terms`) unless ``parameters`` leaves them out. ``manoeuvre``: the key of the manoeuvre the
+    space is for, which takes the file's set for it (:func:`file_for`)."""
     model_terms, parameters = _split_terms(model_terms, parameters)
     names = None
     if parameters is not None:
@@ -51,10 +53,10 @@ def space_from_options(
             return _terms_only(base, model_terms)
         names = expand_names(items, base)
     if path is not None:
-        from mmg.io import coeffile
-
-        _check_file_options(path, coeffile.read(path).uncertainty, spread, kind)
-        space = ParameterSpace.from_file(path, base=base, spread=spread, kind=kind or "uniform")
+        cf, source = file_for(path, manoeuvre)
+        _check_file_options(path, cf.uncertainty, spread, kind)
+        space = ParameterSpace.from_coefficient_file(cf, base=base, spread=spread, kind=kind or "uniform",
+                                                     source=source)
         if names is not None:
             others = [n for n in space.names if n not in names and not is_term(n)]
             space = space.fix(*others) if others else space
@@ -62,6 +64,17 @@ def space_from_options(
     if spread is None:
         raise ValueError("a parameter space needs a spread (e.g. --spread 10%) or a coefficients file with uncertainty (--from)")
     return with_model_terms(ParameterSpace.from_spread(base, spread, names=names, kind=kind or "uniform"), model_terms)
+
+
+def file_for(path, manoeuvre: str | None) -> tuple[coeffile.CoefficientFile, str]:
+    """The coefficient file ``path`` as the manoeuvre ``manoeuvre`` (a key) takes it
+    (:meth:`~mmg.io.coeffile.CoefficientFile.for_manoeuvre`: a calibrated file's turning set for a turning circle),
+    and the name that says which set it is."""
+    cf = coeffile.read(path)
+    chosen = cf.manoeuvre_set(manoeuvre)
+    if chosen is None:
+        return cf, str(path)
+    return cf.for_manoeuvre(manoeuvre, str(path)), f"{path} [{coeffile.MANOEUVRE_SETS}.{chosen}]"
 
 
 def _check_file_options(path, own: str | None, spread, kind) -> None:
@@ -114,8 +127,8 @@ def with_model_terms(space: ParameterSpace, names: Iterable[str]) -> ParameterSp
 
 
 def space_and_model_form(base: Coefficients, outputs, spread=None, path=None, kind: str | None = None,
-                         parameters: Iterable[str] | None = None, model_form: bool = True, model_terms=()
-                         ) -> tuple[ParameterSpace, ModelForm | None]:
+                         parameters: Iterable[str] | None = None, model_form: bool = True, model_terms=(),
+                         manoeuvre: str | None = None) -> tuple[ParameterSpace, ModelForm | None]:
     """The space of :func:`space_from_options` with the model form of its ``--from`` file for ``outputs``
     (:mod:`uq.space.model_form`), and that model form (None without a file, or with a spread around its values).
 
@@ -123,25 +136,26 @@ def space_and_model_form(base: Coefficients, outputs, spread=None, path=None, ki
     (``[calibration.band_covariance]``; a file without one, its ``[covariance]``, and the description says that
     this counts the prior's directions twice) and each output it has a discrepancy for gets its term.
     ``model_form=False`` leaves the terms out (the file's ``[covariance]`` alone), and the model form says so;
-    it is refused where there is no discrepancy to leave out. ``model_terms``: as :func:`space_from_options`'s."""
+    it is refused where there is no discrepancy to leave out. ``model_terms`` and ``manoeuvre``: as
+    :func:`space_from_options`'s (a calibrated file's turning set, with its own discrepancy, for a turning circle)."""
     if path is None or spread is not None:
         if not model_form:
             raise ValueError("leaving the model form out (--no-model-form) applies to a coefficient file with a "
                              "[discrepancy] (--from cal.toml, without --spread)")
-        return space_from_options(base, spread, path, kind, parameters, model_terms), None
-    cf = coeffile.read(path)
+        return space_from_options(base, spread, path, kind, parameters, model_terms, manoeuvre), None
+    cf, source = file_for(path, manoeuvre)
     _check_file_options(path, cf.uncertainty, None, kind)
-    form = file_model_form(cf, str(path))
+    form = file_model_form(cf, source)
     if not model_form:
         if not form.terms:
             raise ValueError(f"--no-model-form: {path} has no [discrepancy], so there is no model form to leave out")
         form = replace(form, left_out=True, missing=(
             f"parameter only: the model form was left out (--no-model-form; {path} holds a [discrepancy] for "
             f"{', '.join(form.terms)})"))
-        return space_from_options(base, None, path, kind, parameters, model_terms), form
-    band = band_distribution(cf, base.replace(**cf.coefficients.to_dict()), str(path)) if form.terms else None
+        return space_from_options(base, None, path, kind, parameters, model_terms, manoeuvre), form
+    band = band_distribution(cf, base.replace(**cf.coefficients.to_dict()), source) if form.terms else None
     if band is None:
-        space = space_from_options(base, None, path, kind, parameters, model_terms)
+        space = space_from_options(base, None, path, kind, parameters, model_terms, manoeuvre)
         if form.terms:
             space = ParameterSpace(space.base, space.distributions, f"{space.description} (the file has no "
                                    "[calibration.band_covariance]: with its model form, the directions its runs did "
