@@ -38,7 +38,9 @@ size of the HMRI value (``free``, an assumption); ``-turns-w<w>`` weights the tu
 HSVA's nine zig-zags and predicts MARIN's four runs for each variant, every index
 (``transfer.hsva_to_marin.<run>.<index>``: measured, predicted, error_pct, lower, upper), the turning indices with the
 stated discrepancy of an index kind no fitted run measured (``--unmeasured``,
-:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`).
+:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`), MARIN's zig-zags steered with HSVA's reversal
+delay or (``--transfer-steering own-facility``) each with MARIN's measured on its other zig-zag
+(:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`).
 """
 
 from __future__ import annotations
@@ -56,7 +58,7 @@ from mmg.io.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir
 from mmg.io.marin import MARIN_SCALE, read_marin
 from mmg.io.runs import read_run
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
-from surrogate.calibration.held_out import facility_transfer, leave_one_out, summarise
+from surrogate.calibration.held_out import TRANSFER_STEERING, facility_transfer, leave_one_out, summarise
 from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE
 from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RUN_STEERING, fit_indices
 from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_targets
@@ -182,9 +184,11 @@ def tagged(variants: dict, names) -> dict:
     return out
 
 
-def transfer_rows(ship, targets, options: dict, n_samples: int, seed: int, unmeasured: str = "published") -> dict:
+def transfer_rows(ship, targets, options: dict, n_samples: int, seed: int, unmeasured: str = "published",
+                  steering: str = "fitted") -> dict:
     """Fit HSVA's runs, predict MARIN's: ``{run: {index: {measured, predicted, error_pct, lower, upper, ...}}}``."""
-    fit, rows = facility_transfer(ship, targets, n_samples=n_samples, seed=seed, unmeasured=unmeasured, **options)
+    fit, rows = facility_transfer(ship, targets, n_samples=n_samples, seed=seed, unmeasured=unmeasured,
+                                  steering=steering, **options)
     index_of = {k: v for kinds in INDEX_KINDS.values() for k, v in kinds.items()}
     keys = ("measured", "predicted", "error_pct", "lower", "upper", "inside", "parameter_halfwidth", "discrepancy_std",
             "discrepancy_source")
@@ -246,6 +250,9 @@ def main(argv=None) -> int:
                         help="also fit HSVA's nine runs and predict MARIN's four, for each calibrated variant run")
     parser.add_argument("--unmeasured", default="published", choices=UNMEASURED_RULES,
                         help="discrepancy of an index kind no fitted run measured (the transfer's turns)")
+    parser.add_argument("--transfer-steering", default="fitted", choices=TRANSFER_STEERING,
+                        help="the transfer's MARIN zig-zags steered with HSVA's reversal delay (fitted, the default) "
+                             "or each with MARIN's measured on its other zig-zag (own-facility)")
     args = parser.parse_args(argv)
     if not mmg.marin_run_path("tc_35").is_file():
         print(f"measured free-running data not found under {data_dir()} (set MMGUQ_DATA)", file=sys.stderr)
@@ -278,7 +285,8 @@ def main(argv=None) -> int:
         log(f"{name}: {r['mae_deg']} {r['mae_lpp']} coverage {r['coverage_95']:.2f} score {r['interval_score']:.2f}")
         if args.transfer:
             t1 = time.perf_counter()
-            transfer[name] = transfer_rows(ship, targets, options, n_samples, args.seed, args.unmeasured)
+            transfer[name] = transfer_rows(ship, targets, options, n_samples, args.seed, args.unmeasured,
+                                           args.transfer_steering)
             transfer[name]["wall_s"] = time.perf_counter() - t1
             log(f"{name} transfer ({transfer[name]['wall_s']:.0f} s): " + "; ".join(
                 f"{run} " + " ".join(f"{k.split('_')[0]}{v['error_pct']:+.1f}%{'' if v['inside'] else '!'}"
@@ -305,6 +313,7 @@ def summary_report(targets, results, rows_all, transfer, args, n_samples, starte
         "band_over_mae": best["median_band_width_deg"] / float(np.mean(list(best["mae_deg"].values()))),
         "transfer": {"hsva_to_marin": transfer[best_name]["runs"]} if best_name in transfer else None,
         "transfer_variants": transfer, "unmeasured": args.unmeasured, "run_steering": RUN_STEERING,
+        "transfer_steering": args.transfer_steering,
         "rows": rows_all, "seed": args.seed, "n_samples": n_samples, "wall_s": time.perf_counter() - started,
     }
 

@@ -13,9 +13,14 @@ from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import fit_indices
 from surrogate.calibration.index_prediction import predict_targets
-from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, Target
+from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, Target, facility_procedures
 
 
+TRANSFER_STEERING = ("fitted", "own-facility")
+"""How a facility transfer steers the predicted facility's zig-zags: ``"fitted"``, with the fitted facilities'
+reversal delay (the only procedure the fit knows); ``"own-facility"``, each with its own facility's procedure measured
+on that facility's other predicted zig-zags (cross-fitted: never its own run), as leave-one-run-out steers a held-out
+zig-zag with its facility's procedure from the other runs; the fitted one where the facility has no other."""
 TURN_TREATMENTS = ("calibrated", "turn-neutral")
 """How the turning indices are predicted: from the calibrated set itself, or from a fit of the same runs in which only
 the directions that leave the 35 deg turns unchanged are fitted (``turn_neutral``) while the zig-zags still come from
@@ -57,26 +62,42 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
 
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",
                       predict_facility: str = "MARIN", n_samples: int = 200, seed: int = 1,
-                      unmeasured: str = "published", turns: str = "calibrated", **fit_options):
+                      unmeasured: str = "published", turns: str = "calibrated", steering: str = "fitted",
+                      **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of
     :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the first of
     :func:`_fits` (the calibrated one, unless only turns are predicted from the turn-neutral fit). An
     index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the
     other facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known.
-    ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`)."""
+    ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`); ``steering``: whose procedure steers the
+    predicted zig-zags (:data:`TRANSFER_STEERING`)."""
+    if steering not in TRANSFER_STEERING:
+        raise ValueError(f"steering must be one of {', '.join(TRANSFER_STEERING)}, got {steering!r}")
     fitted = [t for t in targets if t.facility == fit_facility]
     predicted = [t for t in targets if t.facility == predict_facility]
     if not fitted or not predicted:
         raise ValueError(f"a facility transfer needs runs of {fit_facility} and {predict_facility}; the runs are of "
                          f"{', '.join(sorted({t.facility for t in targets}))}")
     pairs = _fits(ship, fitted, prior, predicted, turns, fit_options)
-    rows = [r for fit, some in pairs
-            for r in predict_targets(ship, fit, some, n_samples=n_samples, seed=seed, unmeasured=unmeasured).rows]
+    groups = [(fit, some, None) for fit, some in pairs]
+    if steering == "own-facility":  # each zig-zag alone, with its facility's procedure from its other zig-zags
+        groups = [(fit, [t], _own_procedures(fit, t, predicted) if t.procedure is not None else None)
+                  for fit, some in pairs for t in some]
+    rows = [r for fit, some, procedures in groups
+            for r in predict_targets(ship, fit, some, procedures=procedures, n_samples=n_samples, seed=seed,
+                                     unmeasured=unmeasured).rows]
     order = {t.name: k for k, t in enumerate(predicted)}
     rows.sort(key=lambda r: order[r["run"]])  # the runs in their order, whichever fit predicted them
     for r in rows:
         r["error_pct"] = 100.0 * (r["predicted"] - r["measured"]) / r["measured"]
     return pairs[0][0], rows
+
+
+def _own_procedures(fit, target: Target, predicted: Sequence[Target]) -> dict | None:
+    """The fit's procedures with ``target``'s facility's measured on its other ``predicted`` zig-zags (None: it has
+    no other, and the fitted facilities' procedure steers it)."""
+    others = [t for t in predicted if t.facility == target.facility and t is not target and t.procedure is not None]
+    return {**fit.procedures, target.facility: facility_procedures(others)[target.facility]} if others else None
 
 
 def interval_score(row: dict, level: float = 0.95) -> float:

@@ -279,3 +279,32 @@ def test_measured_heading_offset_is_the_course_from_the_approach():
             checked += 1
     if not checked:
         pytest.skip("measured zig-zags not found (set MMGUQ_DATA)")
+
+
+def test_own_facility_steering_takes_the_predicted_facility_s_other_zigzags(l7, synthetic):
+    """steering='own-facility': each predicted zig-zag is steered with its facility's procedure measured on that
+    facility's other predicted zig-zags (never on itself), the turn as before; a zig-zag whose facility has no other
+    keeps the fitted facility's; an unknown steering is refused."""
+    from dataclasses import replace
+
+    from surrogate.calibration.held_out import facility_transfer
+    from surrogate.calibration.index_targets import facility_procedures
+
+    _, prior, targets = synthetic
+    a = [replace(t, facility="A") for t in targets[:3]]
+    b = [replace(t, facility="B") for t in targets[3:]]  # three zig-zags and the turn
+    fit, rows = facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", n_samples=20, seed=1,
+                                  passes=1, steering="own-facility")
+    for t in b:
+        others = [u for u in b if u is not t and u.procedure is not None]
+        procedures = {**fit.procedures, "B": facility_procedures(others)["B"]} if t.procedure is not None else None
+        expected = predict_targets(l7, fit, [t], procedures=procedures, n_samples=20, seed=1).rows
+        got = [r for r in rows if r["run"] == t.name]
+        assert [(r["kind"], r["predicted"], r["lower"], r["upper"]) for r in got] == [
+            (r["kind"], r["predicted"], r["lower"], r["upper"]) for r in expected]
+    _, alone = facility_transfer(l7, a + b[:1] + b[-1:], prior, fit_facility="A", predict_facility="B", n_samples=20,
+                                 seed=1, passes=1, steering="own-facility")  # one B zig-zag: the fitted steering
+    single = predict_targets(l7, fit, b[:1], n_samples=20, seed=1).rows
+    assert [r["predicted"] for r in alone if r["run"] == b[0].name] == [r["predicted"] for r in single]
+    with pytest.raises(ValueError, match="steering must be one of fitted, own-facility"):
+        facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", steering="own")
