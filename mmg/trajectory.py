@@ -51,8 +51,10 @@ def make_trajectory(
     diverged: np.ndarray | None = None,
     diverged_time: np.ndarray | None = None,
     diverged_reason: np.ndarray | None = None,
+    per_sample: dict | None = None,
 ) -> xr.Dataset:
-    """Build a trajectory Dataset from arrays of shape ``(sample, time)`` (or ``(time,)`` for one run)."""
+    """Build a trajectory Dataset from arrays of shape ``(sample, time)`` (or ``(time,)`` for one run);
+    ``per_sample``: more variables over ``sample`` (name -> (values, attrs)), after the divergence flags."""
     time = np.asarray(time, dtype=float)
     arrays = {}
     for name, (units, long_name) in VARIABLES.items():
@@ -73,7 +75,12 @@ def make_trajectory(
         diverged_reason = np.full(n, "", dtype=object)
     import xarray as xr
 
-    ds = xr.Dataset(
+    arrays["diverged"] = ("sample", np.asarray(diverged, dtype=bool), {"long_name": "sample diverged (non-finite state, speed collapse or yaw runaway)"})
+    arrays["diverged_time"] = ("sample", np.asarray(diverged_time, dtype=float), {"units": "s", "long_name": "time at which the sample was flagged"})
+    arrays["diverged_reason"] = ("sample", np.asarray(diverged_reason, dtype=str), {"long_name": "why the sample was flagged"})
+    for name, (values, meta) in (per_sample or {}).items():
+        arrays[name] = ("sample", values, meta)
+    return xr.Dataset(  # one constructor: each Dataset.__setitem__ would merge and align again (about 1 ms each)
         arrays,
         coords={
             "sample": ("sample", np.arange(n), {"long_name": "realization (coefficient sample)", "standard_name": "realization"}),
@@ -81,10 +88,6 @@ def make_trajectory(
         },
         attrs={"Conventions": "CF-1.8", **(attrs or {})},
     )
-    ds["diverged"] = ("sample", np.asarray(diverged, dtype=bool), {"long_name": "sample diverged (non-finite state, speed collapse or yaw runaway)"})
-    ds["diverged_time"] = ("sample", np.asarray(diverged_time, dtype=float), {"units": "s", "long_name": "time at which the sample was flagged"})
-    ds["diverged_reason"] = ("sample", np.asarray(diverged_reason, dtype=str), {"long_name": "why the sample was flagged"})
-    return ds
 
 
 def earth_velocities(traj: xr.Dataset) -> tuple[xr.DataArray, xr.DataArray]:

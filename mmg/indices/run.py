@@ -221,7 +221,6 @@ def indices_dataset(traj: xr.Dataset, run: PreparedRun, variables: dict, coords:
     keep = ("ship", "Lpp", "U0", "manoeuvre", "rudder_angle_deg", "heading_angle_deg", "first_rudder", "source")
     import xarray as xr
 
-    ds = xr.Dataset(data, coords={"sample": traj["sample"], **(coords or {})})
-    ds.attrs = {"Conventions": "CF-1.8", **{k: traj.attrs[k] for k in keep if k in traj.attrs}, **attrs}
-    ds["diverged"] = ("sample", run.diverged, {"long_name": "sample diverged (its indices are NaN)"})
-    return ds
+    data["diverged"] = ("sample", run.diverged, {"long_name": "sample diverged (its indices are NaN)"})
+    return xr.Dataset(data, coords={"sample": traj["sample"], **(coords or {})},
+                      attrs={"Conventions": "CF-1.8", **{k: traj.attrs[k] for k in keep if k in traj.attrs}, **attrs})

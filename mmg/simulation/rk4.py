@@ -125,12 +125,11 @@ def _trajectory(runs: list[RunState], pb: Problem, dt: float):
     arrays = {name: data[i] for i, name in enumerate(names)}
     arrays["n_P"] = np.array(pb.engine.revolutions(np.asarray(saved_t)[None, :], pb.n_P[:, None]))
     attrs = {**pb.attrs, "source": "simulation", "time_step_s": dt, "backend": runs[0].rk4.name}
-    ds = make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str))
-    ds["finished"] = ("sample", done, {"long_name": "the manoeuvre's stopping rule was met"})
-    ds["end_time"] = ("sample", end_time, {"units": "s", "long_name": "end of the sample's own run: the saved "
-                                           "point at which its stopping rule was met (NaN: it ran to the end); "
-                                           "later points are there only because other samples of the batch ran on"})
-    return ds
+    return make_trajectory(np.asarray(saved_t), arrays, attrs, ~alive, diverged_time, reason.astype(str), per_sample={
+        "finished": (done, {"long_name": "the manoeuvre's stopping rule was met"}),
+        "end_time": (end_time, {"units": "s", "long_name": "end of the sample's own run: the saved point at which its "
+                                "stopping rule was met (NaN: it ran to the end); later points are there only because "
+                                "other samples of the batch ran on"})})
 
 
 # Fewest samples a thread's share gets: below this the per-step Python work outweighs the share's.
