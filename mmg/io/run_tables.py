@@ -67,9 +67,17 @@ def read_text_lines(path: Path, what: str, fallback: str = "cp1252") -> tuple[li
 
 
 def parse_rows(path: Path, lines: list[str], first_line: int, delimiter: str, columns: tuple[str, ...]) -> np.ndarray:
-    """Numbers from ``lines`` (line numbers count from ``first_line``), one row per line, checked against ``columns``."""
-    while lines and not lines[-1].strip():
-        lines = lines[:-1]
+    """Numbers from ``lines`` (line numbers count from ``first_line``), one row per line, checked against ``columns``.
+
+    A well-formed table is read by numpy's compiled reader; anything else (or a table it reads otherwise) goes line
+    by line, and the error names the line and the column."""
+    end = len(lines)
+    while end and not lines[end - 1].strip():  # trailing blank lines: one slice, not one copy per line
+        end -= 1
+    lines = lines[:end]
+    table = _fast_rows(lines, delimiter, len(columns))
+    if table is not None:
+        return table
     separator = "tab" if delimiter == "\t" else repr(delimiter)
     rows = []
     for number, line in enumerate(lines, start=first_line):
@@ -98,6 +106,19 @@ def parse_rows(path: Path, lines: list[str], first_line: int, delimiter: str, co
                          + f": a run needs at least 2 (expected {len(columns)} {separator}-separated columns: "
                            f"{', '.join(columns)})")
     return np.array(rows)
+
+
+def _fast_rows(lines: list[str], delimiter: str, n_columns: int) -> np.ndarray | None:
+    """The table of :func:`parse_rows` where it is well formed (at least 2 rows, ``n_columns`` finite numbers in
+    each, no blank line), read at once; None where it is not, for the line-by-line reader to say why."""
+    if len(lines) < 2 or any(line.count(delimiter) != n_columns - 1 or not line.strip() for line in lines):
+        return None
+    try:
+        # the fields as float() reads them (correctly rounded, surrounding whitespace allowed); no comments
+        table = np.loadtxt(lines, delimiter=delimiter, comments=None, ndmin=2, dtype=float)
+    except ValueError:
+        return None
+    return table if table.shape == (len(lines), n_columns) and np.isfinite(table).all() else None
 
 
 def check_time(path: Path, time: np.ndarray, first_line: int, column: str) -> None:

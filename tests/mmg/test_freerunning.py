@@ -1,6 +1,7 @@
 """Free-running readers: MARIN SIMMAN files (synthetic and the real ones), the CSV format, data paths."""
 
 import math
+import re
 from pathlib import Path
 
 import numpy as np
@@ -281,3 +282,25 @@ def test_marin_zigzag_attributes_and_first_side():
         first, second = (float(v) for v in ix["overshoot_deg"][0, :2])
         assert 8.0 < first < 20.0 and 8.0 < second < 20.0
         assert 60.0 < float(ix["initial_turning_time_s"][0]) < 90.0
+
+
+@pytest.mark.parametrize("body, error", [
+    (["1.5\t-2e-3\t 7", "2.0E+00\t0.25\t8 ", "3\t.5\t-0"], None),  # exponents, spaces around fields, signs
+    (["1\t2\t3", "2\t#4\t5"], "line 11, column 2 (b): not a number: '#4'"),  # no comment syntax
+    (["1\t2\t3", "2\tnan\t5"], "line 11, column 2 (b): 'nan' is not a finite number"),
+    (["1\t2\t3", "2\t4"], "line 11: expected 3 tab-separated columns (a, b, c), found 2"),
+    (["1\t2\t3", "", "2\t4\t5"], "line 11: blank line inside the data"),
+    (["1\t2\t3", "2\t4\t5", "", "  "], None),  # trailing blank lines
+])
+def test_run_rows_are_the_numbers_float_reads(body, error):
+    """The tables of run files (mmg.io.run_tables.parse_rows): a well-formed one is the numbers float() reads from
+    each field, bit for bit; anything else is the error of its first bad line, naming the line and the column."""
+    from mmg.io.run_tables import parse_rows
+
+    if error is not None:
+        with pytest.raises(ValueError, match=re.escape(error)):
+            parse_rows(Path("run.txt"), body, 10, "\t", ("a", "b", "c"))
+        return
+    table = parse_rows(Path("run.txt"), body, 10, "\t", ("a", "b", "c"))
+    expected = np.array([[float(f) for f in line.split("\t")] for line in body if line.strip()])
+    assert table.dtype == np.float64 and np.array_equal(table, expected)
