@@ -14,6 +14,7 @@ figures.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -51,18 +52,34 @@ class Holdout:
 
 
 def available_runs(ship, folders=None) -> tuple[list, list[str]]:
-    """Every MARIN and HSVA run found (as :class:`~surrogate.calibration.index_targets.Target`), and the names missing."""
+    """Every MARIN and HSVA run found (as :class:`~surrogate.calibration.index_targets.Target`), and the names missing.
+
+    The job asks for them in several stages: each file is read once per process while it is unchanged (its path,
+    size and modification time; the targets are frozen)."""
     from mmg.io.data_paths import HSVA_RUNS, MARIN_RUNS
+    from mmg.io.runs import find_run
+
+    found, missing = [], []
+    for name in MARIN_RUNS + HSVA_RUNS:
+        try:
+            path = find_run(name, folders).resolve()
+        except FileNotFoundError:
+            missing.append(name)
+            continue
+        stat = path.stat()
+        found.append((name, str(path), stat.st_size, stat.st_mtime_ns))
+    where = None if folders is None else tuple(str(f) for f in folders)
+    return [_target(entry, float(ship.particulars.Lpp), where) for entry in found], missing
+
+
+@functools.lru_cache(maxsize=64)
+def _target(entry: tuple, Lpp: float, folders: tuple | None):
+    """The :class:`~surrogate.calibration.index_targets.Target` of the run ``(name, path, size, mtime)`` found in
+    ``folders``."""
     from mmg.io.runs import read_run_for
     from surrogate.calibration.index_targets import target_of
 
-    targets, missing = [], []
-    for name in MARIN_RUNS + HSVA_RUNS:
-        try:
-            targets.append(target_of(read_run_for(name, ship.particulars.Lpp, folders), name))
-        except FileNotFoundError:
-            missing.append(name)
-    return targets, missing
+    return target_of(read_run_for(entry[0], Lpp, folders), entry[0])
 
 
 def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1) -> Holdout | None:
