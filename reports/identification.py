@@ -256,14 +256,15 @@ def summary(results, methods: pd.DataFrame, coefficients: pd.DataFrame) -> list[
         text += coverage_sentence(methods, coefficients) + " "
         if any(c.startswith("error ") for c in methods.columns):
             text += index_error_sentence(methods)
-    text += (f"Fastest: {METHOD_NAMES[fastest.method]} ({fastest.fit_time_s:.2f} s; "
-             + ", ".join(f"{METHOD_NAMES[r.method]} {r.fit_time_s:.1f} s" for r in methods.itertuples() if r.method != fastest.method) + ").")
+    text += (f"Fastest: {METHOD_NAMES[fastest.method]} ({fastest.fit_time_s:.2f} s of CPU; "
+             + ", ".join(f"{METHOD_NAMES[r.method]} {r.fit_time_s:.1f} s" for r in methods.itertuples() if r.method != fastest.method)
+             + "; each fit's own thread, the methods fitted side by side on two).")
     return ["## Summary", "", text, "",
             table([(METHOD_NAMES[r.method], f"{r.fit_time_s:.2f}", r.n_identified, r.uncertainty,
                     percent(r.median_abs_relative_error, 1, False),
                     f"{percent(r.max_abs_relative_error, 0, False)} ({code(r.worst_coefficient)})",
                     percent(r.reference_coverage_95, 0, False), fixed(r.R2, 4)) for r in methods.itertuples()],
-                  ["method", "fit time [s]", "coefficients", "uncertainty from", f"median abs. error vs {ref_label}",
+                  ["method", "fit time [CPU s]", "coefficients", "uncertainty from", f"median abs. error vs {ref_label}",
                    "largest", f"{ref_label} inside 95 %", "R² (X', Y', N')"]), ""]
 
 
@@ -365,5 +366,6 @@ def write(results, out: Path) -> tuple[list[Path], str]:
     files.insert(0, write_text(out / f"{NAME}.md", "\n".join(lines)))
     headline = (f"median coefficient error vs {results.inputs.reference_label}: "
                 + ", ".join(f"{r.method.upper()} {percent(r.median_abs_relative_error, 1, False)}" for r in methods.itertuples())
-                + "; fit times " + ", ".join(f"{r.method.upper()} {r.fit_time_s:.1f} s" for r in methods.itertuples()) + ".")
+                + "; fit times " + ", ".join(f"{r.method.upper()} {r.fit_time_s:.1f} s" for r in methods.itertuples())
+                + " of CPU.")
     return files, headline

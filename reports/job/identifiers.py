@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+import os
 import sys
+import threading
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager
 
 import pandas as pd
 
@@ -28,36 +32,61 @@ def identification_options(frame: pd.DataFrame) -> tuple[dict, list[str]]:
 
 
 def identify_method(method: str, frame: pd.DataFrame, config: ReportConfig) -> tuple[object, list[str]]:
-    """One method's fitted estimator, and the notes and warnings of its fit. The SVM's C and epsilon are
-    chosen by cross-validation first where the config says so (:func:`surrogate.identify`)."""
+    """One method's fitted estimator and the notes of its options (its warnings go to the caller's filters). The
+    SVM's C and epsilon are chosen by cross-validation first where the config says so (:func:`surrogate.identify`)."""
     from surrogate import METHODS, identify
 
     options, notes = identification_options(frame)
     params = {**config.method_options()[method], **options}
-    with warnings.catch_warnings(record=True) as caught:
+    if method == "svm" and config.tune_svm:
+        return identify(frame, method, **params), notes
+    return METHODS[method](**params).fit(frame), notes
+
+
+_CURRENT = threading.local()
+"""The warnings list of the fit running in this thread (:func:`_warnings_by_fit`)."""
+
+
+@contextmanager
+def _warnings_by_fit():
+    """Every warning, whichever thread issues it, recorded into the list of the fit running in that thread
+    (``_CURRENT.log``; catch_warnings(record=True) holds one list for all threads)."""
+    with warnings.catch_warnings():
         warnings.simplefilter("always")
-        if method == "svm" and config.tune_svm:
-            est = identify(frame, method, **params)
-        else:
-            est = METHODS[method](**params).fit(frame)
-    seen = notes + list(dict.fromkeys(f"{w.category.__name__}: {w.message}" for w in caught))
-    return est, seen
+
+        def record(message, category, filename, lineno, file=None, line=None):
+            getattr(_CURRENT, "log", []).append(f"{category.__name__}: {message}")
+
+        warnings.showwarning = record
+        yield
+
+
+def _fit(method: str, frame: pd.DataFrame, config: ReportConfig) -> tuple[object, list[str], float]:
+    """:func:`identify_method` in this thread: the estimator, its notes and warnings, and the thread's CPU time."""
+    _CURRENT.log = []
+    start = time.thread_time()
+    est, notes = identify_method(method, frame, config)
+    cpu = time.thread_time() - start
+    return est, notes + list(dict.fromkeys(_CURRENT.log)), cpu
 
 
 def identify_all(inputs: Inputs, config: ReportConfig, stage: Stages, progress: bool) -> dict[str, Identified]:
-    """Every identifier on the same frame, each timed, each with its uncertainty space."""
+    """Every identifier on the same frame, side by side on two threads (each seeded on its own: the same
+    estimators as one after the other; the fits release the GIL in libsvm and torch), each with its fit's CPU time
+    and its uncertainty space."""
     from surrogate import METHODS
 
     identified = {}
     names = ", ".join(METHOD_NAMES[m] for m in METHODS)
-    with stage(f"identification: {names} on the same captive frame", "identification"):
+    threads = max(1, min(2, os.cpu_count() or 1))
+    with stage(f"identification: {names} on the same captive frame", "identification"), _warnings_by_fit(), \
+            ThreadPoolExecutor(threads) as pool:
+        fits = {method: pool.submit(_fit, method, inputs.frame, config) for method in METHODS}
         for method in METHODS:
-            start = time.perf_counter()
-            est, caught = identify_method(method, inputs.frame, config)
-            elapsed = time.perf_counter() - start
+            est, caught, cpu = fits[method].result()
             space, note = uncertainty_space(est)
-            identified[method] = Identified(method, est, elapsed, est.to_ship(), space, note, caught)
+            identified[method] = Identified(method, est, cpu, est.to_ship(), space, note, caught)
             if progress:
-                print(f"      {METHOD_NAMES[method]}: {len(est.coefficients_)} coefficients in {elapsed:.1f} s; {note}",
-                      file=sys.stderr, flush=True)
+                print(f"      {METHOD_NAMES[method]}: {len(est.coefficients_)} coefficients in {cpu:.1f} s of CPU; "
+                      f"{note}", file=sys.stderr, flush=True)
     return identified

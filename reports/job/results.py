@@ -16,7 +16,8 @@ from reports.provenance import Provenance
 
 @dataclass
 class Identified:
-    """One identifier's outcome: the fitted estimator, its fit time, the ship it gives, its uncertainty space."""
+    """One identifier's outcome: the fitted estimator, its fit's CPU time (its thread's: the identifiers run side by
+    side), the ship it gives, its uncertainty space."""
 
     method: str
     estimator: object
