@@ -149,8 +149,9 @@ def test_time_resolved_indices_come_over_series_parameter_time():
 
 @pytest.mark.parametrize("d,n", [(3, 64), (12, 256)])
 def test_first_and_total_order_are_salibs_numbers(d, n):
-    """The analysis's own first/total-order estimator gives SALib's analyze.sobol results bit for bit
-    (same bootstrap draws, same arithmetic), grouped or not."""
+    """The analysis's own first/total-order estimator gives SALib's analyze.sobol results, grouped or not: the
+    indices bit for bit (same arithmetic), the bootstrap half-widths from the same draws to rounding (each
+    resample's means a product with its draw counts, so the sums run in another order: 1e-12 relative)."""
     from SALib.analyze import sobol as salib_sobol
 
     from uq.sobol.estimators import first_and_total_order
@@ -163,5 +164,7 @@ def test_first_and_total_order_are_salibs_numbers(d, n):
     for problem in problems:
         ref = salib_sobol.analyze(problem, y, calc_second_order=False, num_resamples=100, conf_level=0.95, seed=77)
         ours = first_and_total_order(y, d, 100, 0.95, 77)
-        for key in ("S1", "S1_conf", "ST", "ST_conf"):
+        for key in ("S1", "ST"):
             np.testing.assert_array_equal(ours[key], np.asarray(ref[key]), err_msg=key)
+        for key in ("S1_conf", "ST_conf"):
+            np.testing.assert_allclose(ours[key], np.asarray(ref[key]), rtol=1e-12, atol=0, err_msg=key)

@@ -6,6 +6,7 @@ analysed on the base points whose whole block of runs succeeded."""
 
 from __future__ import annotations
 
+import functools
 import warnings
 
 import numpy as np
@@ -23,38 +24,66 @@ def first_and_total_order(y: np.ndarray, d: int, num_resamples: int, conf_level:
     same draws (``default_rng(seed).integers``), the same arithmetic per index, so the same numbers
     as SALib's (tests/uq/test_sobol.py), without SALib's re-gathering of the resampled base points
     and their variance for every coordinate (which made the analysis outlast the campaign's runs).
+    Each resample's mean is a product with its draw counts (:func:`_draw_counts`, one matrix product for all
+    coordinates): the indices as before to the bit, their half-widths to rounding (1e-15).
     """
     from scipy.stats import norm
 
     step = d + 2
     n = y.size // step
-    rng = np.random.default_rng(seed).integers if seed else np.random.randint
     y = (y - y.mean()) / y.std()
     A, B = y[0 : y.size : step], y[step - 1 : y.size : step]
-    AB = np.stack([y[j + 1 : y.size : step] for j in range(d)], axis=1)
-    r = rng(n, size=(n, num_resamples))
+    AB = y[: n * step].reshape(n, step)[:, 1 : d + 1]
+    counts = _draw_counts(n, num_resamples, seed)  # (resample, base point): how often each point is drawn
     Z = norm.ppf(0.5 + conf_level / 2)
     eps = np.finfo(float).eps
-    Ar, Br = A[r], B[r]
-    both, both_r = np.r_[A, B], np.r_[Ar, Br]
-    constant, constant_r = np.ptp(both) <= eps, np.ptp(both_r) <= eps
-    var, var_r = np.var(both, axis=0), np.var(both_r, axis=0)
-    var_diff = np.ptp(both_r)
+    both = np.r_[A, B]
+    drawn = counts.sum(axis=0) > 0
+    var_diff = np.ptp(np.r_[A[drawn], B[drawn]])  # the range of the resampled values
+    constant, constant_r = np.ptp(both) <= eps, var_diff <= eps
+    var = np.var(both, axis=0)
+    mean_r = (counts @ A + counts @ B) / (2 * n)
+    var_r = (counts @ (A * A) + counts @ (B * B)) / (2 * n) - mean_r**2
 
     def ratio(num, den, flat):
         if flat:
-            return np.zeros(np.shape(den), dtype=np.float64)
-        return np.divide(num, den, out=np.zeros_like(den, dtype=np.float64), where=den > eps)
+            return np.zeros(np.broadcast_shapes(np.shape(num), np.shape(den)), dtype=np.float64)
+        den = np.broadcast_to(den, np.shape(num))
+        return np.divide(num, den, out=np.zeros(np.shape(num), dtype=np.float64), where=den > eps)
 
     out = {k: np.zeros(d) for k in ("S1", "S1_conf", "ST", "ST_conf")}
     for j in range(d):
-        ab, ab_r = AB[:, j], AB[r, j]
+        ab = AB[:, j]
         out["S1"][j] = ratio(np.mean(B * (ab - A), axis=0), var, constant)
         out["ST"][j] = ratio(0.5 * np.mean((A - ab) ** 2, axis=0), var, constant)
-        if var_diff != 0.0:
-            out["S1_conf"][j] = Z * ratio(np.mean(Br * (ab_r - Ar), axis=0), var_r, constant_r).std(ddof=1)
-            out["ST_conf"][j] = Z * ratio(0.5 * np.mean((Ar - ab_r) ** 2, axis=0), var_r, constant_r).std(ddof=1)
+    if var_diff != 0.0:
+        first = counts @ (B[:, None] * (AB - A[:, None])) / n  # (resample, coordinate)
+        total = counts @ (0.5 * (A[:, None] - AB) ** 2) / n
+        out["S1_conf"] = Z * ratio(first, var_r[:, None], constant_r).std(axis=0, ddof=1)
+        out["ST_conf"] = Z * ratio(total, var_r[:, None], constant_r).std(axis=0, ddof=1)
     return out
+
+
+def _draw_counts(n: int, num_resamples: int, seed: int) -> np.ndarray:
+    """``(num_resamples, n)``: how often each of ``n`` base points is drawn in each bootstrap resample of SALib's
+    draws (``default_rng(seed).integers(n, size=(n, num_resamples))``); the same for every output of a design, so
+    kept (seed 0: SALib's unseeded draws, new each time)."""
+    if not seed:
+        return _counts(np.random.randint(n, size=(n, num_resamples)), n)
+    return _seeded_counts(int(n), int(num_resamples), int(seed))
+
+
+@functools.lru_cache(maxsize=8)
+def _seeded_counts(n: int, num_resamples: int, seed: int) -> np.ndarray:
+    counts = _counts(np.random.default_rng(seed).integers(n, size=(n, num_resamples)), n)
+    counts.setflags(write=False)
+    return counts
+
+
+def _counts(draws: np.ndarray, n: int) -> np.ndarray:
+    k = draws.shape[1]
+    flat = (draws + n * np.arange(k)[None, :]).ravel()
+    return np.bincount(flat, minlength=n * k).reshape(k, n).astype(float)
 
 
 def analyze_column(problem: dict, y: np.ndarray, step: int, second_order: bool, num_resamples: int, conf_level: float, seed: int):
