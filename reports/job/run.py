@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import shutil
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -153,8 +154,14 @@ def run_report(
     provenance.wall_times["inputs"] = time.perf_counter() - t0
     stage.announce(f"inputs: {inputs.source}; {inputs.marin_note}")
 
-    # the simulation kernel compiles (once per machine) in another process while the identifiers run
+    # the simulation kernel compiles (once per machine) in another process while the identifiers run; the local
+    # pool's forkserver imports what its workers need, and a thread imports SALib for the first Sobol design
     compiling = prepare_kernel_in_background()
+    if compiling is None and scheduler is None and workers != 1:
+        from uq.campaign.workers import start_forkserver
+
+        start_forkserver()
+    threading.Thread(target=_import_sampling, daemon=True).start()
     identified = identify_all(inputs, config, stage, progress)
     if compiling is not None:
         compiling.wait()
@@ -184,6 +191,14 @@ def run_report(
         print(f"done in {total:.0f} s: {index}", file=sys.stderr, flush=True)
     return {"index": index, "files": [p for paths, _ in written.values() for p in paths] + [index], "wall_s": total,
             "results": results}
+
+
+def _import_sampling() -> None:
+    """Import what the first Sobol design needs (SALib, with scipy.stats: about a second), off the main thread."""
+    try:
+        import SALib.sample.sobol  # noqa: F401
+    except ImportError:  # the campaign says what is missing when it needs it
+        pass
 
 
 def _design_and_environment(results, lsq: Identified, box, config: ReportConfig, stage: Stages) -> None:

@@ -27,7 +27,7 @@ def first_and_total_order(y: np.ndarray, d: int, num_resamples: int, conf_level:
     Each resample's mean is a product with its draw counts (:func:`_draw_counts`, one matrix product for all
     coordinates): the indices as before to the bit, their half-widths to rounding (1e-15).
     """
-    from scipy.stats import norm
+    from scipy.special import ndtri  # norm.ppf's own, without importing scipy.stats (half a second per worker)
 
     step = d + 2
     n = y.size // step
@@ -35,7 +35,7 @@ def first_and_total_order(y: np.ndarray, d: int, num_resamples: int, conf_level:
     A, B = y[0 : y.size : step], y[step - 1 : y.size : step]
     AB = y[: n * step].reshape(n, step)[:, 1 : d + 1]
     counts = _draw_counts(n, num_resamples, seed)  # (resample, base point): how often each point is drawn
-    Z = norm.ppf(0.5 + conf_level / 2)
+    Z = ndtri(0.5 + conf_level / 2)
     eps = np.finfo(float).eps
     both = np.r_[A, B]
     drawn = counts.sum(axis=0) > 0
