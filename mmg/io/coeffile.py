@@ -358,6 +358,17 @@ def read(path: str | Path) -> CoefficientFile:
     return parse(doc, str(path))
 
 
+def read_for(path: str | Path, manoeuvre: str | None) -> tuple[CoefficientFile, str]:
+    """The coefficient file ``path`` as the manoeuvre ``manoeuvre`` (a key) takes it
+    (:meth:`CoefficientFile.for_manoeuvre`: a calibrated file's turning set for a turning circle), and the name that
+    says which set it is (``"cal.toml [manoeuvre_sets.turning]"``)."""
+    cf = read(path)
+    chosen = cf.manoeuvre_set(manoeuvre)
+    if chosen is None:
+        return cf, str(path)
+    return cf.for_manoeuvre(manoeuvre, str(path)), f"{path} [{MANOEUVRE_SETS}.{chosen}]"
+
+
 # --- writing -----------------------------------------------------------------------------------
 
 

@@ -79,14 +79,11 @@ def ship_for_manoeuvre(args, ship, manoeuvre: str | None):
         return ship
     from mmg.io import coeffile
 
-    cf = coeffile.read(path)
-    chosen = cf.manoeuvre_set(manoeuvre)
-    if chosen is None:
+    cf, source = coeffile.read_for(path, manoeuvre)
+    if source == str(path):
         return ship
-    print(f"mmguq: note: the {manoeuvre} manoeuvre takes {path}'s [{coeffile.MANOEUVRE_SETS}.{chosen}] "
-          f"({cf.tables[coeffile.MANOEUVRE_SETS][chosen].get('description', 'the set for it')})", file=sys.stderr)
-    return ship.with_coefficients(ship.coefficients.replace(**cf.for_manoeuvre(manoeuvre, path).values),
-                                  f"{path} [{coeffile.MANOEUVRE_SETS}.{chosen}]")
+    print(f"mmguq: note: the {manoeuvre} manoeuvre takes {source} ({cf.description})", file=sys.stderr)
+    return ship.with_coefficients(ship.coefficients.replace(**cf.values), source)
 
 
 def manoeuvre_from_args(args, defaults: dict | None = None):

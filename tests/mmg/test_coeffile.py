@@ -227,3 +227,25 @@ def test_a_turning_space_from_the_file_is_the_turning_set(tmp_path, l7):
     main_space, main_form = space_and_model_form(l7.coefficients, outputs, path=path, manoeuvre="zigzag")
     assert main_space.base.to_dict()["Y_v"] == l7.coefficients.to_dict()["Y_v"]
     assert (main_form.term("tactical_diameter_lpp").std, main_form.term("overshoot_1_deg").std) == (0.2, 1.0)
+
+
+def test_simulate_and_from_file_take_the_turning_set(tmp_path, l7, capsys):
+    """``mmguq simulate turning --coefficients cal.toml`` runs the turning set (and says so), a zig-zag the main set;
+    ``ParameterSpace.from_file(..., manoeuvre="turning")`` is the turning set's own space."""
+    import json
+
+    from uq import ParameterSpace
+
+    path = coeffile.write(tmp_path / "cal.toml", _set_file(l7))
+    assert cli_main(["simulate", "turning", "--coefficients", str(path), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["coefficients"] == f"{path} [manoeuvre_sets.turning]"
+    assert "the turning manoeuvre takes" in err and "(the turns' own set)" in err
+    assert cli_main(["simulate", "zigzag", "--coefficients", str(path), "--json"]) == 0
+    out, err = capsys.readouterr()
+    assert json.loads(out)["coefficients"] == str(path) and "manoeuvre_sets" not in err
+    space = ParameterSpace.from_file(path, base=l7.coefficients, manoeuvre="turning")
+    assert space.base.to_dict()["Y_v"] == -0.33 and "cal.toml [manoeuvre_sets.turning]" in space.description
+    np.testing.assert_allclose(np.diag(space.distributions[0].covariance()), [0.5e-4, 2e-6])
+    main_space = ParameterSpace.from_file(path, base=l7.coefficients)
+    assert main_space.base.to_dict()["Y_v"] == l7.coefficients.to_dict()["Y_v"]

@@ -41,7 +41,7 @@ def space_from_options(
     them, see :meth:`ParameterSpace.fix`). An option that does not apply is an error. ``model_terms``: the extension
     coefficients of the manoeuvre's model (``Stopping.model_terms``), varied over their stated ranges
     (:func:`with_model_terms`) unless ``parameters`` leaves them out. ``manoeuvre``: the key of the manoeuvre the
-    space is for, which takes the file's set for it (:func:`file_for`)."""
+    space is for, which takes the file's set for it (:func:`mmg.io.coeffile.read_for`)."""
     model_terms, parameters = _split_terms(model_terms, parameters)
     names = None
     if parameters is not None:
@@ -53,7 +53,7 @@ def space_from_options(
             return _terms_only(base, model_terms)
         names = expand_names(items, base)
     if path is not None:
-        cf, source = file_for(path, manoeuvre)
+        cf, source = coeffile.read_for(path, manoeuvre)
         _check_file_options(path, cf.uncertainty, spread, kind)
         space = ParameterSpace.from_coefficient_file(cf, base=base, spread=spread, kind=kind or "uniform",
                                                      source=source)
@@ -64,17 +64,6 @@ def space_from_options(
     if spread is None:
         raise ValueError("a parameter space needs a spread (e.g. --spread 10%) or a coefficients file with uncertainty (--from)")
     return with_model_terms(ParameterSpace.from_spread(base, spread, names=names, kind=kind or "uniform"), model_terms)
-
-
-def file_for(path, manoeuvre: str | None) -> tuple[coeffile.CoefficientFile, str]:
-    """The coefficient file ``path`` as the manoeuvre ``manoeuvre`` (a key) takes it
-    (:meth:`~mmg.io.coeffile.CoefficientFile.for_manoeuvre`: a calibrated file's turning set for a turning circle),
-    and the name that says which set it is."""
-    cf = coeffile.read(path)
-    chosen = cf.manoeuvre_set(manoeuvre)
-    if chosen is None:
-        return cf, str(path)
-    return cf.for_manoeuvre(manoeuvre, str(path)), f"{path} [{coeffile.MANOEUVRE_SETS}.{chosen}]"
 
 
 def _check_file_options(path, own: str | None, spread, kind) -> None:
@@ -143,7 +132,7 @@ def space_and_model_form(base: Coefficients, outputs, spread=None, path=None, ki
             raise ValueError("leaving the model form out (--no-model-form) applies to a coefficient file with a "
                              "[discrepancy] (--from cal.toml, without --spread)")
         return space_from_options(base, spread, path, kind, parameters, model_terms, manoeuvre), None
-    cf, source = file_for(path, manoeuvre)
+    cf, source = coeffile.read_for(path, manoeuvre)
     _check_file_options(path, cf.uncertainty, None, kind)
     form = file_model_form(cf, source)
     if not model_form:

@@ -146,7 +146,7 @@ class ParameterSpace:
 
     @classmethod
     def from_file(cls, path, base: Coefficients | None = None, spread: float | str | Mapping[str, float] | None = None,
-                  kind: str = "uniform") -> "ParameterSpace":
+                  kind: str = "uniform", manoeuvre: str | None = None) -> "ParameterSpace":
         """A space from a coefficients TOML file (the shipped sets' format plus optional uncertainty;
         :meth:`to_file` writes it).
 
@@ -155,10 +155,12 @@ class ParameterSpace:
         file's own uncertainty: a ``[covariance]`` table (``names = [...]``, ``matrix = [[...], ...]``:
         a multivariate normal), an ``[ensemble]`` table (``names``, ``members = [[...], ...]``),
         ``std`` entries (independent normals) or a ``[bounds]`` table (``names``, ``lower``,
-        ``upper``: uniform). Coefficients the file lacks come from ``base`` (e.g. the ship's set).
+        ``upper``: uniform). Coefficients the file lacks come from ``base`` (e.g. the ship's set). ``manoeuvre``:
+        the key of the manoeuvre the space is for, which takes the file's set for it where it has one
+        (:meth:`mmg.io.coeffile.CoefficientFile.for_manoeuvre`: a calibrated file's turning set).
         """
-        cf = coeffile.read(path)
-        return cls.from_coefficient_file(cf, base=base, spread=spread, kind=kind, source=str(path))
+        cf, source = coeffile.read_for(path, manoeuvre)
+        return cls.from_coefficient_file(cf, base=base, spread=spread, kind=kind, source=source)
 
     @classmethod
     def from_coefficient_file(cls, cf: coeffile.CoefficientFile, base: Coefficients | None = None, spread=None,
