@@ -101,7 +101,8 @@ def turning_set(turn_fit: IndexFit) -> dict:
             "discrepancy": {k: float(v) for k, v in turn_fit.discrepancy.items()},
             "calibration": {"fitted_directions": int(turn_fit.directions.shape[1]),
                             "discrepancy_dof": {k: float(v) for k, v in turn_fit.dof.items()},
-                            "band_covariance": _band_table(turn_fit), "notes": list(turn_fit.notes)}}
+                            "band_covariance": _band_table(turn_fit), "notes": list(turn_fit.notes),
+                            "plausibility": plausibility_table(turn_fit.coefficients().to_dict())}}
 
 
 def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, turn_fit: IndexFit | None = None):
@@ -174,16 +175,16 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
 
     fit_runs, predict_runs = list(fit_runs), list(predict_runs)
     both = check_run_lists(fit_runs, predict_runs)
-    prior_scale = check_positive("prior_scale", prior_scale, "")
-    base = calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry)
-    runs = {n: read_run_for(n, ship.particulars.Lpp, folders) for n in dict.fromkeys(fit_runs + predict_runs)}
-    targets = {n: target_of(r, n) for n, r in runs.items()}
     if turns not in TURN_TREATMENTS:
         raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
     options = dict(fit_options or {})
     if turns != "calibrated" and options.get("turn_neutral"):
         raise ValueError("turn_neutral=True makes the main set turn-neutral; per-kind turns (turns="
                          f"{turns!r}) add a turn-neutral set beside it: give turns='calibrated' with it")
+    prior_scale = check_positive("prior_scale", prior_scale, "")
+    base = calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry)
+    runs = {n: read_run_for(n, ship.particulars.Lpp, folders) for n in dict.fromkeys(fit_runs + predict_runs)}
+    targets = {n: target_of(r, n) for n, r in runs.items()}
     fitted_targets = [targets[n] for n in fit_runs]
     fit = fit_indices(ship, fitted_targets, base, **options)
     turn_fit = (fit_indices(ship, fitted_targets, base, **{**options, "turn_neutral": True})
