@@ -1,7 +1,5 @@
 """``python -m reports.cli``: the ``mmguq`` command."""
 
-import sys
+from reports.cli.entry import run
 
-from reports.cli.main import main
-
-sys.exit(main())
+run()
