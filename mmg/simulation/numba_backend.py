@@ -19,6 +19,7 @@ import copy
 import os
 import subprocess
 import sys
+from contextlib import contextmanager
 from pathlib import Path
 
 import numpy as np
@@ -35,7 +36,10 @@ KERNELS = ("block", "scalar")
 COMPILE_TIME_S = 90
 """About how long compiling the block kernel takes on one idle core of the 2-core machine the README's figures come
 from [s]: :func:`prepare_kernel` in an empty cache folder (the standard and the extended model's step and yaw
-accelerations) took 89 s; longer under load."""
+accelerations) took 89 s (79 s in another run); longer under load."""
+COMPILE_TIME_SIDE_BY_SIDE_S = 55
+"""The same with its two halves compiled side by side on the two cores (:func:`prepare_kernel_in_background`):
+54 s in an empty cache folder, in the same session as the 79 s above [s]."""
 
 _ANNOUNCED: set[str] = set()
 
@@ -69,9 +73,11 @@ def _ready(dispatcher) -> bool:
         return False
 
 
-def compile_notice(kernel: str = "block", stream=None) -> None:
+def compile_notice(kernel: str = "block", stream=None, seconds: float = COMPILE_TIME_S, on: str = "an idle core"
+                   ) -> None:
     """One line on stderr (``stream``) when ``kernel`` is about to be compiled: what, that it happens once, about
-    how long, where it is cached. Once per process and kernel; nothing when it is ready (:func:`kernel_ready`)."""
+    how long (``seconds`` on ``on``), where it is cached. Once per process and kernel; nothing when it is ready
+    (:func:`kernel_ready`)."""
     if kernel in _ANNOUNCED or kernel_ready(kernel):
         return
     _ANNOUNCED.add(kernel)
@@ -79,7 +85,7 @@ def compile_notice(kernel: str = "block", stream=None) -> None:
 
     where = f"cached in {CACHE_DIR}" if CACHE_DIR else "not cached (no writable cache folder): every process compiles it"
     print(f"mmg: compiling the simulation kernel (Numba, {kernel} kernel), once per machine and model version: about "
-          f"{COMPILE_TIME_S} s on an idle core, longer under load; {where}", file=stream or sys.stderr, flush=True)
+          f"{seconds:g} s on {on}, longer under load; {where}", file=stream or sys.stderr, flush=True)
 
 
 def prepare_kernel(kernel: str = "block") -> bool:
@@ -91,34 +97,80 @@ def prepare_kernel(kernel: str = "block") -> bool:
     return True
 
 
-def load_kernel(kernel: str = "block") -> None:
+PARTS = ("standard", "extended")
+"""The block kernel's two halves, which compile apart (:func:`load_kernel`'s ``part``): the MMG standard's model's
+step and yaw accelerations, and the extended model's."""
+
+
+def load_kernel(kernel: str = "block", part: str | None = None) -> None:
     """Have ``kernel`` in this process: loaded from its cache, or compiled (:func:`compile_notice`) where there is
     none; the block kernel's yaw accelerations at saved states (:meth:`NumbaStepper.yaw_accelerations`) too, the
     standard's and the extended model's. One step of one sample whose particulars and coefficients are all 1 (the
-    kernels' one signature depends on the types only)."""
+    kernels' one signature depends on the types only). ``part`` (:data:`PARTS`): only that half of the block kernel,
+    called with the same argument types (:func:`prepare_kernel_in_background` compiles the two side by side)."""
     from mmg.coefficients import PARAMETERS, Coefficients
     from mmg.model.rudder import RudderState
     from mmg.ship import Particulars
 
+    if part is not None and (kernel != "block" or part not in PARTS):
+        raise ValueError(f"part applies to the block kernel: one of {', '.join(PARTS)}, got {part!r} ({kernel!r})")
     unit = Particulars(*([1.0] * 9))
     stepper = NumbaStepper(unit, Coefficients(PARAMETERS, np.ones((1, len(PARAMETERS)))), np.ones(1), kernel=kernel)
-    with np.errstate(all="ignore"):
+    with np.errstate(all="ignore"), _half(stepper, part):
         stepper.step(0.0, np.ones((6, 1)), 0.1, RudderState.at_rest(1, 0.5, 1.0))
         if kernel == "block":  # a state outside the standard's regime: the extended model's kernel too (a zig-zag
             # Sobol meets such states; compiled there, each worker would compile it again)
             stepper.yaw_accelerations(*np.ones((6, 1, 1)))
 
 
-def prepare_kernel_in_background(kernel: str = "block") -> subprocess.Popen | None:
-    """Start :func:`prepare_kernel` in another process when ``kernel`` is not ready (its notice goes to this
-    process's stderr); ``wait()`` for it before the first simulation. None when it is ready or Numba is missing."""
+@contextmanager
+def _half(stepper: "NumbaStepper", part: str | None):
+    """``stepper`` and the yaw kernels calling only the ``part`` half of the block kernel (None: both)."""
+    from mmg.simulation import numba_block
+
+    saved = numba_block.yaw_rate_blocks, numba_block.yaw_rate_blocks_extended
+    if part == "standard":  # the extended model's calls do nothing
+        stepper.extended = numba_block.yaw_rate_blocks_extended = _nothing
+    elif part == "extended":  # the extended model's kernels where the standard's are called (the same arguments)
+        stepper.compiled, numba_block.yaw_rate_blocks = stepper.extended, numba_block.yaw_rate_blocks_extended
+    try:
+        yield
+    finally:
+        numba_block.yaw_rate_blocks, numba_block.yaw_rate_blocks_extended = saved
+
+
+def _nothing(*args) -> None:
+    return None
+
+
+class Compiling:
+    """The processes :func:`prepare_kernel_in_background` started: ``wait()`` for them all (the largest exit status)."""
+
+    def __init__(self, processes: list[subprocess.Popen]):
+        self.processes = processes
+
+    def wait(self) -> int:
+        return max(p.wait() for p in self.processes)
+
+
+def prepare_kernel_in_background(kernel: str = "block") -> Compiling | None:
+    """Start compiling ``kernel`` in other processes when it is not ready (:func:`compile_notice` here, once): the
+    block kernel's two halves (:data:`PARTS`) side by side, each in a process of its own; ``wait()`` for them before
+    the first simulation. None when it is ready or Numba is missing."""
     if not numba_available() or kernel_ready(kernel):
         return None
+    if kernel == "block":
+        compile_notice(kernel, seconds=COMPILE_TIME_SIDE_BY_SIDE_S, on="two idle cores")
+    else:
+        compile_notice(kernel)
     env = dict(os.environ)
     root = str(Path(__file__).resolve().parents[2])  # the folder holding the mmg package
     env["PYTHONPATH"] = os.pathsep.join(p for p in (root, env.get("PYTHONPATH")) if p)
-    code = f"from mmg.simulation.numba_backend import prepare_kernel; prepare_kernel({kernel!r})"
-    return subprocess.Popen([sys.executable, "-c", code], env=env, stdin=subprocess.DEVNULL)
+    parts = PARTS if kernel == "block" else (None,)
+    codes = [f"from mmg.simulation import numba_backend as b; b._ANNOUNCED.add({kernel!r}); "  # said here already
+             f"b.load_kernel({kernel!r}, {part!r})" for part in parts]
+    return Compiling([subprocess.Popen([sys.executable, "-c", code], env=env, stdin=subprocess.DEVNULL)
+                      for code in codes])
 
 
 class NumbaStepper:

@@ -58,3 +58,48 @@ def test_a_fresh_machine_compiles_once_and_says_so(tmp_path):
     second = _fresh_cache_run(tmp_path)
     assert second.stdout.split() == ["True", "False", "True"]
     assert NOTICE not in second.stderr
+
+
+def test_each_half_of_the_block_kernel_calls_only_its_model():
+    """load_kernel(part=...): the extended half calls the extended kernels where the standard's are called (the same
+    argument types), the standard half makes the extended calls do nothing; the module is as it was afterwards."""
+    from mmg.simulation import numba_block
+
+    class Stepper:
+        compiled, extended = "standard step", "extended step"
+
+    before = numba_block.yaw_rate_blocks, numba_block.yaw_rate_blocks_extended
+    with numba_backend._half(stepper := Stepper(), "extended"):
+        assert stepper.compiled == "extended step" and numba_block.yaw_rate_blocks is before[1]
+    assert (numba_block.yaw_rate_blocks, numba_block.yaw_rate_blocks_extended) == before
+    with numba_backend._half(stepper := Stepper(), "standard"):
+        assert stepper.compiled == "standard step" and stepper.extended is numba_backend._nothing
+        assert numba_block.yaw_rate_blocks is before[0] and numba_block.yaw_rate_blocks_extended is numba_backend._nothing
+    assert (numba_block.yaw_rate_blocks, numba_block.yaw_rate_blocks_extended) == before
+    with pytest.raises(ValueError, match="part applies to the block kernel"):
+        numba_backend.load_kernel("scalar", "standard")
+
+
+@pytest.mark.slow
+def test_the_two_halves_compiled_side_by_side_make_the_kernel(tmp_path):
+    """An empty cache folder: prepare_kernel_in_background compiles the two halves in two processes, says so once, and
+    a later process finds the whole kernel ready and simulates with it as the numpy model does."""
+    code = ("import sys\nfrom mmg.simulation import numba_backend as b\n"
+            "compiling = b.prepare_kernel_in_background(); print(compiling.wait(), len(compiling.processes))")
+    env = {**os.environ, "MMG_UQ_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
+    first = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
+                           check=True, timeout=900)
+    assert first.stdout.split() == ["0", "2"]
+    assert [line for line in first.stderr.splitlines() if line.startswith(NOTICE)] == [first.stderr.strip()]
+    check = ("import numpy as np, mmg\nfrom mmg.simulation import numba_backend as nbk, numba_block as nb\n"
+             "from mmg.simulation.simulate import Execution\nready = nbk.kernel_ready()\n"
+             "l7 = mmg.load_ship('kvlcc2-l7'); c = l7.coefficients.repeat(3)\n"
+             "a, b = (mmg.simulate(l7, c, mmg.ZigZag(20, 20), execution=Execution(k)) for k in ('numba', 'numpy'))\n"
+             "nbk.load_kernel('block')  # every kernel with its own call's arguments: none compiled again\n"
+             "misses = sum(len(d.stats.cache_misses) for d in (nb.rk4_blocks, nb.rk4_blocks_extended, "
+             "nb.yaw_rate_blocks, nb.yaw_rate_blocks_extended))\n"
+             "print(ready, float(np.max(np.abs(a.psi.values - b.psi.values))), misses)")
+    second = subprocess.run([sys.executable, "-c", check], cwd=ROOT, env=env, capture_output=True, text=True,
+                            check=True, timeout=900)
+    ready, gap, misses = second.stdout.split()
+    assert ready == "True" and float(gap) < 1e-9 and misses == "0" and NOTICE not in second.stderr
