@@ -27,15 +27,31 @@ the directions that leave the 35 deg turns unchanged are fitted (``turn_neutral`
 the calibrated set (a per-kind treatment, chosen by leave-one-run-out: benchmarks/holdout_cv.py ``@per-kind``)."""
 
 
-def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: Sequence[Target], turns: str,
-          fit_options: dict) -> list[tuple]:
-    """``(fit, targets)`` pairs that predict ``predicted`` as ``turns`` says (:data:`TURN_TREATMENTS`): one fit for
-    all, or the turning runs from the turn-neutral fit; the calibrated fit first."""
+def check_turns(turns: str, fit_options: dict) -> None:
+    """Refuse a ``turns`` that is not one of :data:`TURN_TREATMENTS`, and per-kind turns with a turn-neutral main
+    fit (``fit_options``' ``turn_neutral``)."""
     if turns not in TURN_TREATMENTS:
         raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
     if turns == "turn-neutral" and fit_options.get("turn_neutral"):
         raise ValueError("turns='turn-neutral' predicts the turns from a turn-neutral fit beside the calibrated one; "
-                         "turn_neutral=True already makes the calibrated fit turn-neutral: give one of them")
+                         "turn_neutral=True already makes the calibrated fit turn-neutral: give one of them, or "
+                         "give turns='calibrated' with it")
+
+
+def predict_in_order(ship: Ship, groups, names: Sequence[str], **options) -> list[dict]:
+    """The rows of :func:`predict_targets` for each ``(fit, targets, procedures)`` of ``groups`` (``options``: its
+    other arguments), the runs in the order of ``names``, whichever fit predicted them."""
+    rows = [r for fit, some, procedures in groups if some
+            for r in predict_targets(ship, fit, some, procedures=procedures, **options).rows]
+    order = {name: k for k, name in enumerate(names)}
+    return sorted(rows, key=lambda r: order[r["run"]])  # stable: each run's indices in their order
+
+
+def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: Sequence[Target], turns: str,
+          fit_options: dict) -> list[tuple]:
+    """``(fit, targets)`` pairs that predict ``predicted`` as ``turns`` says (:data:`TURN_TREATMENTS`): one fit for
+    all, or the turning runs from the turn-neutral fit; the calibrated fit first."""
+    check_turns(turns, fit_options)
     turning = [t for t in predicted if t.manoeuvre == "turning"] if turns == "turn-neutral" else []
     others = [t for t in predicted if t not in turning]
     pairs = [(fit_indices(ship, fitted, prior, **fit_options), others)] if others or not turning else []
@@ -83,11 +99,8 @@ def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior
     if steering == "own-facility":  # each zig-zag alone, with its facility's procedure from its other zig-zags
         groups = [(fit, [t], _own_procedures(fit, t, predicted) if t.procedure is not None else None)
                   for fit, some in pairs for t in some]
-    rows = [r for fit, some, procedures in groups
-            for r in predict_targets(ship, fit, some, procedures=procedures, n_samples=n_samples, seed=seed,
-                                     unmeasured=unmeasured).rows]
-    order = {t.name: k for k, t in enumerate(predicted)}
-    rows.sort(key=lambda r: order[r["run"]])  # the runs in their order, whichever fit predicted them
+    rows = predict_in_order(ship, groups, [t.name for t in predicted], n_samples=n_samples, seed=seed,
+                            unmeasured=unmeasured)
     for r in rows:
         r["error_pct"] = 100.0 * (r["predicted"] - r["measured"]) / r["measured"]
     return pairs[0][0], rows

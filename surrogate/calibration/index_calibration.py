@@ -23,7 +23,7 @@ from mmg.coefficients import ASYMMETRY
 from mmg.io.plausibility import check_identified, implausible_coefficients, plausibility_table
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
-from surrogate.calibration.held_out import TURN_TREATMENTS, summarise
+from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
 from surrogate.calibration.index_fit import FITTED, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import predict_targets
 from surrogate.calibration.index_targets import target_of
@@ -175,12 +175,8 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
 
     fit_runs, predict_runs = list(fit_runs), list(predict_runs)
     both = check_run_lists(fit_runs, predict_runs)
-    if turns not in TURN_TREATMENTS:
-        raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
     options = dict(fit_options or {})
-    if turns != "calibrated" and options.get("turn_neutral"):
-        raise ValueError("turn_neutral=True makes the main set turn-neutral; per-kind turns (turns="
-                         f"{turns!r}) add a turn-neutral set beside it: give turns='calibrated' with it")
+    check_turns(turns, options)
     prior_scale = check_positive("prior_scale", prior_scale, "")
     base = calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry)
     runs = {n: read_run_for(n, ship.particulars.Lpp, folders) for n in dict.fromkeys(fit_runs + predict_runs)}
@@ -194,15 +190,14 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     if turn_fit is not None:
         check_identified(turn_fit.coefficients().to_dict(), "calibrated turning set")
 
+    def turn_of(name):  # whether the turning set predicts the run
+        return turn_fit is not None and targets[name].manoeuvre == "turning"
+
     def rows_of(names):
-        some = [targets[n] for n in names]
-        by_fit = [(fit, [t for t in some if turn_fit is None or t.manoeuvre != "turning"])]
-        if turn_fit is not None:
-            by_fit.append((turn_fit, [t for t in some if t.manoeuvre == "turning"]))
-        rows = [{**r, "set": "turning" if f is turn_fit else "main"} for f, ts in by_fit if ts
-                for r in predict_targets(ship, f, ts, n_samples=n_samples, seed=seed, unmeasured=unmeasured).rows]
-        order = {n: k for k, n in enumerate(names)}
-        return sorted(rows, key=lambda r: order[r["run"]])
+        groups = [(fit, [targets[n] for n in names if not turn_of(n)], None),
+                  (turn_fit, [targets[n] for n in names if turn_of(n)], None)]
+        return [{**r, "set": "turning" if turn_of(r["run"]) else "main"}
+                for r in predict_in_order(ship, groups, names, n_samples=n_samples, seed=seed, unmeasured=unmeasured)]
 
     fitted, predicted = rows_of(fit_runs), rows_of(predict_runs)
     prior_rows = predict_targets(ship, None, list(targets.values()), prior=base, n_samples=n_samples, seed=seed).rows
