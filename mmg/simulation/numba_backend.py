@@ -35,8 +35,8 @@ KERNELS = ("block", "scalar")
 
 COMPILE_TIME_S = 90
 """About how long compiling the block kernel takes on one idle core of the 2-core machine the README's figures come
-from [s]: :func:`prepare_kernel` in an empty cache folder (the standard and the extended model's step and yaw
-accelerations) took 89 s (79 s in another run); longer under load."""
+from [s]: :func:`load_kernel` in an empty cache folder (the standard and the extended model's step and yaw
+accelerations, one after the other) took 89 s (79 s in another run); longer under load."""
 COMPILE_TIME_SIDE_BY_SIDE_S = 55
 """The same with its two halves compiled side by side on the two cores (:func:`prepare_kernel_in_background`):
 54 s in an empty cache folder, in the same session as the 79 s above [s]."""
@@ -89,10 +89,16 @@ def compile_notice(kernel: str = "block", stream=None, seconds: float = COMPILE_
 
 
 def prepare_kernel(kernel: str = "block") -> bool:
-    """Compile ``kernel`` now unless it is ready (:func:`kernel_ready`), with :func:`compile_notice`
-    (:func:`load_kernel`). Whether it compiled (False also without Numba)."""
+    """Compile ``kernel`` now unless it is ready (:func:`kernel_ready`), with :func:`compile_notice`: where it is
+    cached on disk, in the processes of :func:`prepare_kernel_in_background` (the block kernel's two halves side by
+    side), then loaded here; else here (:func:`load_kernel`, which also compiles whatever those processes left).
+    Whether it compiled (False also without Numba)."""
     if not numba_available() or kernel_ready(kernel):
         return False
+    from mmg.simulation.numba_kernels import CACHE_DIR
+
+    if CACHE_DIR is not None:
+        prepare_kernel_in_background(kernel).wait()
     load_kernel(kernel)
     return True
 
