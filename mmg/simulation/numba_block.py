@@ -368,9 +368,16 @@ def _variant(extended: bool):
     :func:`_step`, :func:`_blocks` and :func:`_yaw_rates` copied into a scope of their own, where ``EXTENDED`` is a
     constant."""
     scope = {**globals(), "EXTENDED": extended}
+    variant = "extended" if extended else "standard"
     for fn, jit in ((_stage, numba.njit(**FLAGS)), (_step, numba.njit(**FLAGS)), (_blocks, numba.njit(nogil=True, **FLAGS)),
                     (_yaw_rates, numba.njit(nogil=True, **FLAGS))):
-        scope[fn.__name__] = jit(types.FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__))
+        copy = types.FunctionType(fn.__code__, scope, fn.__name__, fn.__defaults__)
+        # a name of the variant's own: Numba names a compiled function by its qualified name and a number counted in
+        # the process that compiles it, so the two variants' copies, compiled in two processes
+        # (mmg.simulation.numba_backend.prepare_kernel_in_background) and cached, could carry one name, and the
+        # kernel that loads second would call the other variant's code
+        copy.__qualname__ = f"{fn.__qualname__}_{variant}"
+        scope[fn.__name__] = jit(copy)
     return scope["_blocks"], scope["_yaw_rates"]
 
 
