@@ -24,7 +24,6 @@ Stages (each printed to stderr as ``[k/n] ...``, campaigns with their own progre
 
 from __future__ import annotations
 
-import shutil
 import sys
 import threading
 import time
@@ -72,14 +71,18 @@ def _campaign_sizes(provenance: Provenance, config: ReportConfig, box, sobol: di
 
 
 def _campaigns(identified: dict[str, Identified], box, config: ReportConfig, stage: Stages, provenance: Provenance,
-               workdir: Path, workers, scheduler, progress: bool, model_forms: dict) -> dict:
-    """Sobol and Monte Carlo on one executor: a Dask one with a scheduler; with one worker and none, this process."""
+               workers, scheduler, progress: bool, model_forms: dict) -> dict:
+    """Sobol and Monte Carlo on one executor: a Dask one with a scheduler; with one worker and none, this process.
+
+    The campaigns keep their chunks in memory (no chunk files to resume from) and start without the resource probe:
+    the budget fixes their sizes (the largest, 41 984 runs, takes seconds and under 1 GiB), so a killed job is run
+    again whole, and an estimate would say nothing the budget does not."""
     from uq import CampaignOptions
     from uq.campaign.executors import Executor
 
     with Executor("serial" if workers == 1 and scheduler is None else "local", scheduler, workers) as ex:
         provenance.executor = ex.describe()
-        common = dict(options=CampaignOptions(config.chunk_size, ex, workdir=workdir, progress=progress or None),
+        common = dict(options=CampaignOptions(config.chunk_size, ex, probe=False, progress=progress or None),
                       environment=config.environment)
         lsq = identified["lsq"]
         sobol, posterior, posterior_note, reversed_ = sobol_studies(lsq.ship, box, lsq, config, stage, common)
@@ -147,7 +150,6 @@ def run_report(
     inputs = read_inputs(config, captive, free_running) if inputs is None else inputs
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    workdir = out / ".campaigns"
     provenance = Provenance(seed=config.seed, budget=config.budget, captive_source=inputs.source)
     n_stages = 8 + len(UQ_STUDIES) + len(config.posterior_manoeuvres) + len(METHODS) + ZIGZAG_MONTECARLO_STAGES
     stage = Stages(n_stages, provenance, enabled=progress)
@@ -169,8 +171,7 @@ def run_report(
     box = ParameterSpace.from_spread(lsq.ship.coefficients, config.spread, names=config.sobol_parameters)
     _identification_sizes(provenance, inputs, identified, config)
     model_forms = _model_forms(identified, free_running, stage, config.model_form)
-    campaigns = _campaigns(identified, box, config, stage, provenance, workdir, workers, scheduler, progress,
-                           model_forms)
+    campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms)
     sources = ({"truth": inputs.truth} if inputs.truth is not None else {}) | {m: identified[m].ship for m in METHODS}
     with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
         nominal = nominal_runs(sources)
@@ -182,8 +183,6 @@ def run_report(
     with stage(f"writing the reports into {out}", "reports"):
         written = write_reports(results, out)
         written["data"] = (save_results(results, out / "data"), "")
-    if workdir.exists():
-        shutil.rmtree(workdir, ignore_errors=True)
     total = time.perf_counter() - t0
     provenance.wall_times["total"] = total
     index = write_index(results, out, written)

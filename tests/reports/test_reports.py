@@ -42,7 +42,7 @@ def test_quick_job_writes_every_report_file(quick):
         assert (out / f"{name}.md").is_file(), name
     for name in FIGURES + TABLES + ("README.md", "run.json"):
         assert (out / name).is_file() and (out / name).stat().st_size > 0, name
-    assert not (out / ".campaigns").exists(), "the resume folder is removed after a successful run"
+    assert not [p for p in out.rglob("chunk-*")], "the job's campaigns keep their chunks in memory"
     saved = {p.name for p in (out / "data").glob("*.nc")}
     assert {"sobol_box_turning_35.nc", "sobol_box_zigzag_20.nc", "montecarlo_turning_35_lsq.nc",
             "montecarlo_zigzag_20_box.nc"} <= saved

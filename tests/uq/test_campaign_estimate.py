@@ -53,6 +53,21 @@ def test_a_large_campaign_prints_its_estimate_from_a_probe():
     assert small.estimate is None and len(lines.notes) == 1  # seconds of work: no probe
 
 
+def test_a_campaign_told_not_to_probe_runs_without_an_estimate_to_the_same_numbers(monkeypatch):
+    inputs = SPACE.sample(MIN_PROBED_SAMPLES, 1)
+    probed = Campaign(LINEAR, inputs, CampaignOptions(1024, "serial", progress=None))
+    expected = probed.run()
+    assert probed.estimate is not None
+    monkeypatch.setattr(estimate, "available_memory", lambda: 1e6)  # a probe would refuse it now
+    lines = Lines()
+    unprobed = Campaign(LINEAR, inputs, CampaignOptions(1024, "serial", progress=lines, probe=False))
+    got = unprobed.run()
+    assert unprobed.estimate is None and lines.notes == []
+    assert got.identical(expected)
+    with pytest.raises(ValueError, match="probe must be True or False"):
+        CampaignOptions(probe="no")
+
+
 def test_a_campaign_beyond_the_memory_there_is_is_refused_unless_forced(monkeypatch, tmp_path):
     monkeypatch.setattr(estimate, "available_memory", lambda: 1e6)
     options = CampaignOptions(2048, "serial", progress=None, workdir=tmp_path / "work")

@@ -19,7 +19,9 @@ the simulator. While it runs, a campaign holds its folder's lock (:mod:`uq.campa
 
 Before a campaign of :data:`~uq.campaign.estimate.MIN_PROBED_SAMPLES` samples or more starts, a short probe
 estimates its time, memory and disk (:mod:`uq.campaign.estimate`); the estimate is printed with the progress,
-and above what the machine has the campaign is refused unless ``force``.
+and above what the machine has the campaign is refused unless ``force``. A caller whose campaigns are of sizes
+fixed in advance and known to fit (the main job's budgets) may leave the probe out (``probe=False``): about 0.1-0.4 s
+per campaign of serial work, one worker's, before its chunks start.
 """
 
 from __future__ import annotations
@@ -67,8 +69,9 @@ class CampaignOptions:
     an open :class:`~uq.campaign.executors.Executor`; local ``workers`` above the cores are capped, with a
     warning); ``lock_timeout``: :func:`~uq.campaign.folder_lock.folder_lock`'s ``timeout``; ``progress``:
     :func:`~uq.campaign.progress.resolve_progress`; ``force``: run even where the estimate exceeds the memory or
-    disk there is; ``output``: where the result will be written (its folder's free space is checked before the
-    start); ``worker_timeout``: seconds a Dask campaign waits for a worker. Sobol and Monte Carlo take it as
+    disk there is; ``probe``: False leaves the probe, its estimate and its refusal out (``force`` still overrides the
+    check made without a probe: a Sobol design's memory); ``output``: where the result will be written (its folder's free space is checked before
+    the start); ``worker_timeout``: seconds a Dask campaign waits for a worker. Sobol and Monte Carlo take it as
     ``options``."""
 
     chunk_size: int = DEFAULT_CHUNK_SIZE
@@ -79,6 +82,7 @@ class CampaignOptions:
     progress: object = "auto"
     lock_timeout: float | None = None
     force: bool = False
+    probe: bool = True
     output: str | Path | None = None
     worker_timeout: float = DEFAULT_WORKER_TIMEOUT
 
@@ -92,6 +96,8 @@ class CampaignOptions:
         if not isinstance(self.executor, Executor) and self.executor not in ("serial", "local"):
             raise ValueError(f"executor must be 'serial', 'local' or an open uq.campaign.executors.Executor, "
                              f"got {self.executor!r}")
+        if not isinstance(self.probe, bool):
+            raise ValueError(f"CampaignOptions: probe must be True or False, got {self.probe!r}")
         if not (isinstance(self.worker_timeout, (int, float)) and self.worker_timeout > 0):
             raise ValueError(f"worker_timeout must be a positive number of seconds, got {self.worker_timeout!r}")
 
@@ -291,7 +297,7 @@ class Campaign:
     def _check_resources(self, ex, progress) -> None:
         """Probe and estimate a large campaign (:mod:`uq.campaign.estimate`); refuse it above the machine's means."""
         self.estimate = None
-        if self.pending_samples < MIN_PROBED_SAMPLES:
+        if not self.options.probe or self.pending_samples < MIN_PROBED_SAMPLES:
             return
         self.estimate = probe(self, ex, self.options.output)
         note = getattr(progress, "note", None)
