@@ -6,7 +6,10 @@ stage from the run's own ``run.json`` (``wall_times_s``). Run it, don't assert i
 
 ``wall_s`` is the whole process from outside (time.perf_counter around it); ``stages_s`` the job's
 own stage timings; ``machine`` the core count and the load average before and after, since the
-figures are only comparable between runs on the same, equally loaded machine.
+figures are only comparable between runs on the same, equally loaded machine. ``busy_core_s`` is the
+CPU time the whole machine spent busy during the run (every process: the job, its workers and any
+other load), and ``mean_busy_cores`` that over ``wall_s``: below the core count, part of the job ran on
+fewer cores than there are (its serial stages).
 """
 
 from __future__ import annotations
@@ -24,6 +27,15 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
+def _busy_seconds() -> float:
+    """CPU seconds the machine has spent busy since boot, all cores and processes: user, nice, system and interrupt
+    time (psutil; not idle, I/O wait or a hypervisor's steal; guest time is inside user time already)."""
+    import psutil
+
+    t = psutil.cpu_times()
+    return sum(getattr(t, name, 0.0) for name in ("user", "nice", "system", "irq", "softirq"))
+
+
 def run_report(out: Path, quick: bool, workers: int | None, seed: int) -> dict:
     """One ``python -m reports.cli report`` in a fresh process; its wall time and stage times."""
     cmd = [sys.executable, "-m", "reports.cli", "report", "--out", str(out), "--seed", str(seed), "--no-progress"]
@@ -33,10 +45,13 @@ def run_report(out: Path, quick: bool, workers: int | None, seed: int) -> dict:
         cmd += ["--workers", str(workers)]
     env = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
     load_before = list(os.getloadavg())
+    busy_before = _busy_seconds()
     t0 = time.perf_counter()
     proc = subprocess.run(cmd, cwd=ROOT, env=env, capture_output=True, text=True, check=False)
     wall = time.perf_counter() - t0
+    busy = _busy_seconds() - busy_before
     result = {"command": " ".join(["mmguq"] + cmd[3:]), "returncode": proc.returncode, "wall_s": wall,
+              "busy_core_s": busy, "mean_busy_cores": busy / wall,
               "load_average_before": load_before, "load_average_after": list(os.getloadavg())}
     if proc.returncode != 0:
         result["stderr_tail"] = proc.stderr[-2000:]
@@ -70,7 +85,8 @@ def main(argv=None) -> int:
     else:
         for budget in budgets:
             r = res[budget]
-            print(f"{r['command']}: {r['wall_s']:.1f} s (exit {r['returncode']})")
+            print(f"{r['command']}: {r['wall_s']:.1f} s (exit {r['returncode']}), "
+                  f"{r['mean_busy_cores']:.2f} cores busy on average")
             for stage, s in r.get("stages_s", {}).items():
                 print(f"  {stage:50s} {s:8.1f} s")
     return 0 if all(res[b]["returncode"] == 0 for b in budgets) else 1
