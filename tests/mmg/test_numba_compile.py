@@ -95,17 +95,23 @@ def test_the_two_halves_compiled_side_by_side_make_the_kernel(tmp_path):
              "from mmg.simulation.simulate import Execution\nready = nbk.kernel_ready()\n"
              "l7 = mmg.load_ship('kvlcc2-l7'); c = l7.coefficients.repeat(3)\n"
              "a, b = (mmg.simulate(l7, c, mmg.ZigZag(20, 20), execution=Execution(k)) for k in ('numba', 'numpy'))\n"
-             # a crash stop: astern revolutions and the low-speed hull, the extended model's half of the kernel
-             "s, t = (mmg.simulate(l7, c, mmg.Stopping(), execution=Execution(k)) for k in ('numba', 'numpy'))\n"
-             "stop = float(np.max(np.abs(s.u.values - t.u.values))) if s.sizes == t.sizes else np.inf\n"
+             # a crash stop with 20 deg of rudder: astern revolutions and the low-speed hull, the extended model's
+             # half of the kernel, its step and its yaw accelerations at the saved states
+             "from mmg.simulation.backends import yaw_accelerations as ya\n"
+             "s, t = (mmg.simulate(l7, c, mmg.Stopping(rudder_deg=20.0), execution=Execution(k)) "
+             "for k in ('numba', 'numpy'))\n"
+             "stop = float(max(np.max(np.abs(s[k].values - t[k].values)) for k in ('u', 'r'))) "
+             "if s.sizes == t.sizes else np.inf\n"
+             "yaw = float(np.max(np.abs(ya(t, l7, c, backend='numba') - ya(t, l7, c, backend='numpy'))))\n"
              "nbk.load_kernel('block')  # every kernel with its own call's arguments: none compiled again\n"
              "misses = sum(len(d.stats.cache_misses) for d in (nb.rk4_blocks, nb.rk4_blocks_extended, "
              "nb.yaw_rate_blocks, nb.yaw_rate_blocks_extended))\n"
-             "print(ready, float(np.max(np.abs(a.psi.values - b.psi.values))), stop, misses)")
+             "print(ready, float(np.max(np.abs(a.psi.values - b.psi.values))), stop, yaw, misses)")
     second = subprocess.run([sys.executable, "-c", check], cwd=ROOT, env=env, capture_output=True, text=True,
                             check=True, timeout=900)
-    ready, gap, stop_gap, misses = second.stdout.split()
+    ready, gap, stop_gap, yaw_gap, misses = second.stdout.split()
     assert ready == "True" and float(gap) < 1e-9 and misses == "0" and NOTICE not in second.stderr
     # each half runs its own model: the extended one was the standard's when the halves' copies shared a name
-    assert float(stop_gap) < 1e-9, "the crash stop's surge speed [m/s] differs from the numpy model's"
+    assert float(stop_gap) < 1e-9, "the crash stop's surge speed [m/s] or yaw rate [rad/s] differs from numpy's"
+    assert float(yaw_gap) < 1e-12, "the crash stop's yaw accelerations [rad/s^2] differ from numpy's"
 
