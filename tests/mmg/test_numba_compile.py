@@ -114,4 +114,3 @@ def test_the_two_halves_compiled_side_by_side_make_the_kernel(tmp_path):
     # each half runs its own model: the extended one was the standard's when the halves' copies shared a name
     assert float(stop_gap) < 1e-9, "the crash stop's surge speed [m/s] or yaw rate [rad/s] differs from numpy's"
     assert float(yaw_gap) < 1e-12, "the crash stop's yaw accelerations [rad/s^2] differ from numpy's"
-

@@ -70,8 +70,8 @@ class CampaignOptions:
     warning); ``lock_timeout``: :func:`~uq.campaign.folder_lock.folder_lock`'s ``timeout``; ``progress``:
     :func:`~uq.campaign.progress.resolve_progress`; ``force``: run even where the estimate exceeds the memory or
     disk there is; ``probe``: False leaves the probe, its estimate and its refusal out (``force`` still overrides the
-    check made without a probe: a Sobol design's memory); ``output``: where the result will be written (its folder's free space is checked before
-    the start); ``worker_timeout``: seconds a Dask campaign waits for a worker. Sobol and Monte Carlo take it as
+    check made without a probe: a Sobol design's memory); ``output``: where the result will be written (its
+    folder's free space is checked before the start); ``worker_timeout``: seconds a Dask campaign waits for a worker. Sobol and Monte Carlo take it as
     ``options``."""
 
     chunk_size: int = DEFAULT_CHUNK_SIZE
