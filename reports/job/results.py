@@ -81,3 +81,16 @@ class JobResults:
             return self.inputs.marin[run]
         scale = MARIN_LPP_FULL_SCALE / self.ship.particulars.Lpp
         return mmg.read_marin(self.inputs.marin[run].attrs["source"], model_scale=True, scale=scale)
+
+
+def for_validation(results: JobResults) -> JobResults:
+    """``results`` with only the campaigns validation.md reads (:func:`reports.validation.index_table`: the
+    least-squares Monte Carlo of the 35 deg turn and the 20/20 zig-zag): what the job's second lane is sent
+    (:mod:`reports.job.lane`), without the other campaigns' samples (about 70 MB)."""
+    from dataclasses import replace
+
+    from reports.vocabulary import ZIGZAG_20
+
+    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={},
+                   mc_turning={k: v for k, v in results.mc_turning.items() if k == "lsq"},
+                   mc_zigzag={k: v for k, v in results.mc_zigzag.items() if k == (ZIGZAG_20, "lsq")})

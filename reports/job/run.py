@@ -1,4 +1,4 @@
-"""The main job: captive data -> identification (LSQ, SVM, ANN) -> Sobol and Monte Carlo -> the six reports.
+"""The main job: captive data -> identification (LSQ, SVM, ANN) -> Sobol and Monte Carlo -> the seven reports.
 
 ``run_report(out, config)`` does it all; ``mmguq report`` calls it. With no captive data the
 input is the virtual towing tank on KVLCC2 L7 (Y&Y 2015 as the truth, the paper's test plan,
@@ -13,13 +13,16 @@ Stages (each printed to stderr as ``[k/n] ...``, campaigns with their own progre
 3. Sobol sensitivity of the 35 deg turn and the 10/10 and 20/20 zig-zags over a box of
    +-``spread`` around the least-squares set ("which coefficients dominate if each is uncertain
    by that much"), and over the least-squares posterior ("which matter given our captive data");
-4. Monte Carlo: the turn per identifier (its own uncertainty and its model form, from its residuals on the
-   measured runs: :mod:`reports.job.model_form`), the zig-zags over the box (parameter only) and the
-   least-squares posterior with its model form (3 and 4: :mod:`reports.job.simulations`);
-5. nominal runs of every identified set (and the truth) for the validation against MARIN;
-6. the reports (:mod:`reports.sensitivity`, :mod:`~reports.bands`, :mod:`~reports.identification`,
-   :mod:`~reports.zigzag_growth`, :mod:`~reports.validation`, :mod:`~reports.captive_design`) and the index
-   ``README.md`` (:mod:`reports.job.index_page`).
+4. nominal runs of every identified set (and the truth) for the validation against MARIN;
+5. handed to a second process (:mod:`reports.job.lane`; this process with ``workers=1`` or a scheduler): the held-out
+   predictions of the measured runs, the captive-test design and the environment study;
+6. Monte Carlo, beside them: the turn per identifier (its own uncertainty and its model form, from its residuals on
+   the measured runs: :mod:`reports.job.model_form`), the zig-zags over the box (parameter only) and the
+   least-squares posterior with its model form (3 and 6: :mod:`reports.job.simulations`);
+7. the reports (:mod:`reports.sensitivity`, :mod:`~reports.bands`, :mod:`~reports.identification`,
+   :mod:`~reports.zigzag_growth`, :mod:`~reports.validation` (in the second process, beside the others),
+   :mod:`~reports.captive_design`, :mod:`~reports.environment`) and the index ``README.md``
+   (:mod:`reports.job.index_page`).
 """
 
 from __future__ import annotations
@@ -36,11 +39,13 @@ from reports.job.config import ReportConfig
 from reports.job.identifiers import identify_all
 from reports.job.index_page import write_index
 from reports.job.inputs import Inputs, read_inputs
+from reports.job.lane import LANE_NOTE, design_and_environment, held_out, second_lane, write_validation
 from reports.job.results import Identified, JobResults
 from reports.job.simulations import imo_trials, montecarlo_studies, nominal_runs, sobol_studies
 from reports.job.stages import Stages
 from reports.provenance import Provenance
 from reports.vocabulary import METHOD_NAMES, TURNING_35
+from uq.campaign.executors import Executor
 
 ZIGZAG_MONTECARLO_STAGES = 2 * 2
 """The zig-zag Monte Carlo stages: the 10/10 and the 20/20, each over the box and the least-squares posterior."""
@@ -71,14 +76,14 @@ def _campaign_sizes(provenance: Provenance, config: ReportConfig, box, sobol: di
 
 
 def _campaigns(identified: dict[str, Identified], box, config: ReportConfig, stage: Stages, provenance: Provenance,
-               workers, scheduler, progress: bool, model_forms: dict) -> dict:
+               workers, scheduler, progress: bool, model_forms: dict, between=None) -> dict:
     """Sobol and Monte Carlo on one executor: a Dask one with a scheduler; with one worker and none, this process.
+    ``between()``: called after the Sobol studies, before the Monte Carlo ones.
 
     The campaigns keep their chunks in memory (no chunk files to resume from) and start without the resource probe:
     the budget fixes their sizes (the largest, 41 984 runs, takes seconds and under 1 GiB), so a killed job is run
     again whole, and an estimate would say nothing the budget does not."""
     from uq import CampaignOptions
-    from uq.campaign.executors import Executor
 
     with Executor("serial" if workers == 1 and scheduler is None else "local", scheduler, workers) as ex:
         provenance.executor = ex.describe()
@@ -86,6 +91,8 @@ def _campaigns(identified: dict[str, Identified], box, config: ReportConfig, sta
                       environment=config.environment)
         lsq = identified["lsq"]
         sobol, posterior, posterior_note, reversed_ = sobol_studies(lsq.ship, box, lsq, config, stage, common)
+        if between is not None:
+            between()
         mc_turning, mc_notes, mc_zigzag = montecarlo_studies(identified, box, config, stage, common, model_forms)
     _campaign_sizes(provenance, config, box, sobol, posterior)
     return dict(sobol=sobol, posterior_sobol=posterior, posterior_note=posterior_note, mc_turning=mc_turning,
@@ -109,20 +116,6 @@ def _model_forms(identified: dict[str, Identified], free_running, stage: Stages,
         forms, _ = set_model_forms({m: item.ship for m, item in identified.items()},
                                    {m: METHOD_NAMES[m] for m in identified}, _run_folders(free_running))
     return forms
-
-
-def _held_out(lsq: Identified, config: ReportConfig, free_running, stage: Stages):
-    """The held-out predictions of the measured free-running runs (:func:`reports.holdout.compute`), and the captive
-    prior on them with the facility transfer (:func:`reports.transfer.compute`)."""
-    from reports import holdout, transfer
-
-    with stage("held-out prediction of the measured free-running runs (index calibration)", "holdout"):
-        folders = _run_folders(free_running)
-        held = holdout.compute(lsq.ship, lsq.estimator, folders, n_samples=config.holdout_samples, seed=config.seed)
-        comparison = None if held is None else transfer.compute(
-            lsq.ship, lsq.estimator, folders, n_samples=config.holdout_samples, seed=config.seed,
-            transfer=config.facility_transfer)
-        return held, comparison
 
 
 def run_report(
@@ -171,18 +164,30 @@ def run_report(
     box = ParameterSpace.from_spread(lsq.ship.coefficients, config.spread, names=config.sobol_parameters)
     _identification_sizes(provenance, inputs, identified, config)
     model_forms = _model_forms(identified, free_running, stage, config.model_form)
-    campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms)
     sources = ({"truth": inputs.truth} if inputs.truth is not None else {}) | {m: identified[m].ship for m in METHODS}
-    with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
-        nominal = nominal_runs(sources)
-        imo = imo_trials(sources)
-    held, comparison = _held_out(lsq, config, free_running, stage)
-    results = JobResults(config, provenance, inputs, identified, box, sources=list(sources), nominal=nominal,
-                         holdout=held, captive_comparison=comparison, model_forms=model_forms, imo=imo, **campaigns)
-    _design_and_environment(results, lsq, box, config, stage)
-    with stage(f"writing the reports into {out}", "reports"):
-        written = write_reports(results, out)
-        written["data"] = (save_results(results, out / "data"), "")
+    side = {}
+    with second_lane(workers, scheduler) as lane:
+
+        def hand_over():
+            """The nominal runs here; the held-out, design and environment stages to the lane (beside the Monte Carlo
+            stages and the first reports)."""
+            with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
+                side["nominal"], side["imo"] = nominal_runs(sources), imo_trials(sources)
+            beside = " (in a second process)" if lane.kind == "local" else ""
+            stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
+            side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running))
+            stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
+            stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
+            side["design"] = lane.submit(design_and_environment, lsq, box, config)
+
+        campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms,
+                               between=hand_over)
+        provenance.executor += LANE_NOTE if lane.kind == "local" else ""
+        results = JobResults(config, provenance, inputs, identified, box, sources=list(sources),
+                             nominal=side["nominal"], model_forms=model_forms, imo=side["imo"], **campaigns)
+        with stage(f"writing the reports into {out}", "reports"):
+            written = write_reports(results, out, side, lane)
+            written["data"] = (save_results(results, out / "data"), "")
     total = time.perf_counter() - t0
     provenance.wall_times["total"] = total
     index = write_index(results, out, written)
@@ -200,33 +205,36 @@ def _import_sampling() -> None:
         pass
 
 
-def _design_and_environment(results, lsq: Identified, box, config: ReportConfig, stage: Stages) -> None:
-    """The captive-test design and the environment study, into ``results``."""
-    from reports.captive_design import compute as compute_design
-
-    with stage("captive-test design: the fewest conditions for the paper plan's bands", "design"):
-        results.design = compute_design(lsq.ship, config.measurement(), quick=config.budget == "quick")
-    with stage("shallow water and wind: TD against h/T with its band, the drift in a beam wind", "environment"):
-        results.environment = _environment(lsq, box, config)
+REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validation", "captive_design", "environment")
+"""The reports in the order the index lists them (their modules in :mod:`reports`)."""
 
 
-def _environment(lsq: Identified, box, config: ReportConfig):
-    """The environment study over the least-squares posterior (the box where it has none)."""
-    from reports import environment
+def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) -> dict[str, tuple[list[Path], str]]:
+    """The seven reports: ``{name: (files, headline)}``, in :data:`REPORTS`' order (the design and environment reports
+    where their studies ran).
 
-    space = lsq.space if lsq.space is not None else box
-    return environment.compute(lsq.ship, space, config.environment_n, config.seed)
+    ``side``: the futures of the lane's studies (:func:`run_report`), which fill ``results`` as each is needed: the
+    reports that read none of them first; validation.md in the ``lane`` (:func:`reports.job.lane.second_lane`) once
+    the held-out predictions are in (it reads the least-squares Monte Carlo and those, as the bands and zig-zag growth
+    reports written here meanwhile do)."""
+    import importlib
 
+    from reports.job.results import for_validation
 
-def write_reports(results: JobResults, out: Path) -> dict[str, tuple[list[Path], str]]:
-    """The seven reports: ``{name: (files, headline)}`` (the design and environment reports when the job ran their
-    stages)."""
-    from reports import bands, captive_design, environment, identification, sensitivity, validation, zigzag_growth
-
-    return {module.NAME: module.write(results, out)
-            for module in (sensitivity, bands, identification, zigzag_growth, validation, captive_design, environment)
-            if (module is not captive_design or results.design is not None)
-            and (module is not environment or results.environment is not None)}
+    modules = {name: importlib.import_module(f"reports.{name}") for name in REPORTS}
+    written = {"sensitivity": modules["sensitivity"].write(results, out)}
+    results.holdout, results.captive_comparison, seconds = side["held"].result()
+    results.provenance.wall_times.update(seconds)
+    validation = lane.submit(write_validation, for_validation(results), out)
+    for name in ("bands", "identification", "zigzag_growth"):
+        written[name] = modules[name].write(results, out)
+    results.design, results.environment, seconds = side["design"].result()
+    results.provenance.wall_times.update(seconds)
+    written["validation"] = validation.result()
+    for name, computed in (("captive_design", results.design), ("environment", results.environment)):
+        if computed is not None:
+            written[name] = modules[name].write(results, out)
+    return {modules[name].NAME: written[name] for name in REPORTS if name in written}
 
 
 def save_results(results: JobResults, folder: Path) -> list[Path]:

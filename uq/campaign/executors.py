@@ -98,6 +98,20 @@ class Executor:
         futures = self._client.map(fn, items, key=[f"uq-map-{uuid.uuid4().hex[:8]}-{i}" for i in range(len(items))], pure=False)
         return self._client.gather(futures)
 
+    def submit(self, fn: Callable, *args) -> cf.Future:
+        """``fn(*args)`` on a worker, as a future, queued behind what was submitted before; serial: run now, its
+        result (or its error, raised again by ``result()``, as a pool's future does) in the future."""
+        if self.kind == "local":
+            return self._pool.submit(fn, *args)
+        if self.kind == "dask":
+            return self._client.submit(fn, *args, pure=False)
+        future = cf.Future()
+        try:
+            future.set_result(fn(*args))
+        except Exception as exc:  # noqa: BLE001 (raised again where the result is asked for)
+            future.set_exception(exc)
+        return future
+
     def probe(self, fn: Callable, args: tuple, warm_up: tuple | None = None):
         """``fn(*args)`` on one worker; on a local pool, ``warm_up = (model, chunk)`` runs ``model(chunk)`` on each
         of the others meanwhile (each loads the model once, in parallel; they do not wait for it)."""

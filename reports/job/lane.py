@@ -1,0 +1,83 @@
+"""The job's second lane: the stages that read no campaign, and the validation report, in a process of their own.
+
+After the Sobol studies the job has one process's work left at a time: the Monte Carlo stages are short, and the held-out
+predictions, the captive-test design, the environment study and the seven reports run one after the other. On two
+cores the second one idles meanwhile. So the local job hands these to a second lane:
+
+1. the held-out predictions and the captive prior on the measured runs (:func:`held_out`),
+2. the captive-test design and the environment study (:func:`design_and_environment`),
+3. the validation report, once the least-squares Monte Carlo and the held-out predictions are there
+   (:func:`write_validation`).
+
+The main process runs the Monte Carlo stages and writes the other reports meanwhile. Each task is a function of its
+arguments alone (every random step seeded from the config), so a task gives the same numbers wherever it runs. The
+lane is a forkserver worker like the campaign pool's (:mod:`uq.campaign.workers`): it leaves SIGINT and SIGTERM to the
+main process, is killed with it on an error, and exits when it is gone. With one worker (``--workers 1``: this process
+only) or a Dask scheduler, or on one core, the lane is this process: each task runs when it is handed over, in the same
+order.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from reports.job.config import ReportConfig
+from reports.job.results import Identified
+from uq.campaign.executors import Executor
+from uq.campaign.workers import available_cores
+
+
+LANE_NOTE = ("; the held-out predictions, the captive-test design, the environment study and the validation report "
+             "in a second process beside the Monte Carlo stages and the other reports")
+"""What the run's footer adds to the executor where the lane is a process of its own."""
+
+
+def second_lane(workers: int | None, scheduler) -> Executor:
+    """The lane: a local pool of one worker where the job has the local cores to itself and two or more of them
+    (``workers`` not 1, no Dask scheduler), else this process (a serial executor)."""
+    local = workers != 1 and scheduler is None and available_cores() > 1
+    return Executor("local" if local else "serial", workers=1)
+
+
+def _timed(fn, *args):
+    """``(fn(*args), its wall time [s])``."""
+    start = time.perf_counter()
+    return fn(*args), time.perf_counter() - start
+
+
+def held_out(lsq: Identified, config: ReportConfig, folders: list[Path] | None):
+    """The held-out predictions of the measured free-running runs (:func:`reports.holdout.compute`; None where there
+    are none) and the captive prior on them with the facility transfer (:func:`reports.transfer.compute`), with the
+    stage's wall time [s]."""
+    from reports import holdout, transfer
+
+    def compute():
+        held = holdout.compute(lsq.ship, lsq.estimator, folders, n_samples=config.holdout_samples, seed=config.seed)
+        comparison = None if held is None else transfer.compute(
+            lsq.ship, lsq.estimator, folders, n_samples=config.holdout_samples, seed=config.seed,
+            transfer=config.facility_transfer)
+        return held, comparison
+
+    (held, comparison), seconds = _timed(compute)
+    return held, comparison, {"holdout": seconds}
+
+
+def design_and_environment(lsq: Identified, box, config: ReportConfig):
+    """The captive-test design (:func:`reports.captive_design.compute`) and the environment study over the
+    least-squares posterior, the box where it has none (:func:`reports.environment.compute`), with their wall times
+    [s]."""
+    from reports import environment
+    from reports.captive_design import compute as compute_design
+
+    design, design_s = _timed(compute_design, lsq.ship, config.measurement(), config.budget == "quick")
+    space = lsq.space if lsq.space is not None else box
+    env, env_s = _timed(environment.compute, lsq.ship, space, config.environment_n, config.seed)
+    return design, env, {"design": design_s, "environment": env_s}
+
+
+def write_validation(results, out: Path):
+    """validation.md and its files (:func:`reports.validation.write`): ``(files, headline)``."""
+    from reports import validation
+
+    return validation.write(results, out)
