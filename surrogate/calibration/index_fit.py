@@ -182,9 +182,9 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     p = len(prior.names)
     targets, y, f0, J_full, left_out, notes = _prior_slopes(ship, prior, L, targets, procedures, steering)
     kinds = observation_kinds(targets)
-    disc = {k: PUBLISHED_UNCERTAINTY[k] for k in set(kinds)}
+    disc = {k: PUBLISHED_UNCERTAINTY[k] for k in dict.fromkeys(kinds)}
     sizes = index_sizes(f0, kinds)
-    size_ref = {k: float(np.mean(sizes[[kk == k for kk in kinds]])) for k in set(kinds)}
+    size_ref = {k: float(np.mean(sizes[[kk == k for kk in kinds]])) for k in dict.fromkeys(kinds)}
     rel = np.array([(sizes[i] / size_ref[k]) ** float(discrepancy_scaling) for i, k in enumerate(kinds)])
     factor = np.array([options["kind_weights"].get(k, 1.0) for k in kinds])
     P = _turn_projector(ship, prior, L, notes) if turn_neutral else np.eye(p)
@@ -319,7 +319,7 @@ def _update_discrepancy(disc: dict, e, J, w, kinds, rel) -> tuple[np.ndarray, di
     leverage = np.clip(1.0 - h, 1e-3, None)
     loo = e / leverage
     dof = {}
-    for k in set(kinds):
+    for k in dict.fromkeys(kinds):  # in the observations' order (a set's would change between processes)
         # E[e_i^2] = sigma^2 (1 - h_ii): the residuals at the optimum, corrected by their leverage, estimate the
         # discrepancy alone (the leave-one-out residuals would hold the parameter error too, which the
         # prediction adds from the posterior)

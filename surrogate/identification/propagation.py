@@ -115,7 +115,9 @@ def _error_blocks(stages, known: dict, model: MeasurementModel, kappa: np.ndarra
             if t.group is not s.group:
                 continue
             c = np.zeros(s.A.shape[0])
-            for ch in set(derivs[k]) & set(derivs[j]):
+            # the channels in regression k's order: a set's order follows the strings' hashes, which differ from one
+            # process to the next, and so would the last bits of the sum
+            for ch in (ch for ch in derivs[k] if ch in derivs[j]):
                 c += derivs[k][ch] * derivs[j][ch] * model.sigma(ch, s.group.data[ch]) ** 2
             blocks[k, j] = blocks[j, k] = kappa[k] * kappa[j] * c
     return blocks

@@ -43,9 +43,8 @@ def quick_lsq():
 @pytest.mark.slow
 @pytest.mark.skipif(not HAVE_RUNS, reason="MARIN and HSVA free-running data not found (set MMGUQ_DATA)")
 def test_the_lanes_studies_give_in_the_second_process_the_numbers_they_give_here(quick_lsq):
-    """The held-out predictions, the design and the environment study, handed to the second process and run here.
-    Equal to 1e-12 relative: the process's own arrays may round a BLAS sum differently in the last bit (the
-    least-squares covariance varies so between processes), which this bound holds and a wrong input would not."""
+    """The held-out predictions, the design and the environment study, handed to the second process and run here:
+    the same numbers to the last bit."""
     config, lsq = quick_lsq
     box = ParameterSpace.from_spread(lsq.ship.coefficients, config.spread, names=config.sobol_parameters)
     outcomes = {}
@@ -57,17 +56,17 @@ def test_the_lanes_studies_give_in_the_second_process_the_numbers_they_give_here
     (here_held, here_cmp, here_s), (here_design, here_env, _) = outcomes[False]
     (lane_held, lane_cmp, lane_s), (lane_design, lane_env, _) = outcomes[True]
     assert set(here_s) == set(lane_s) == {"holdout"}
-    pd.testing.assert_frame_equal(here_held.rows, lane_held.rows, rtol=1e-12)
-    pd.testing.assert_frame_equal(here_cmp.captive, lane_cmp.captive, rtol=1e-12)
+    pd.testing.assert_frame_equal(here_held.rows, lane_held.rows, check_exact=True)
+    pd.testing.assert_frame_equal(here_cmp.captive, lane_cmp.captive, check_exact=True)
     assert here_held.note == lane_held.note and here_cmp.note == lane_cmp.note
     assert here_design.designed.n_conditions == lane_design.designed.n_conditions
-    pd.testing.assert_frame_equal(here_design.designed.plan, lane_design.designed.plan)
-    np.testing.assert_allclose(here_design.designed.covariance, lane_design.designed.covariance, rtol=1e-12)
+    pd.testing.assert_frame_equal(here_design.designed.plan, lane_design.designed.plan, check_exact=True)
+    np.testing.assert_array_equal(here_design.designed.covariance, lane_design.designed.covariance)
     assert here_env.td.keys() == lane_env.td.keys() and here_env.drift.keys() == lane_env.drift.keys()
     for depth, (mean, low, high, n, what) in here_env.td.items():
-        np.testing.assert_allclose(lane_env.td[depth][:3], (mean, low, high), rtol=1e-12)
+        assert lane_env.td[depth][:3] == (mean, low, high)
         assert lane_env.td[depth][3:] == (n, what)
-    np.testing.assert_allclose(list(lane_env.drift.values()), list(here_env.drift.values()), rtol=1e-12)
+    assert lane_env.drift == here_env.drift
 
 
 @pytest.mark.parametrize("kind", ["serial", "local"])

@@ -276,3 +276,31 @@ def test_mirrored_copies_of_noisy_rows_are_warned_about(l7):
 def test_noise_option_names_what_it_takes(exact_frame):
     with pytest.raises(ValueError, match="noise must be None, 'estimated'"):
         LeastSquares(noise="measured").fit(exact_frame)
+
+
+_COVARIANCE_BYTES = """
+import hashlib, sys
+import mmg
+from mmg.tank.virtual_tank import MeasurementModel
+from surrogate import METHODS
+frame = mmg.virtual_captive_test(mmg.load_ship("kvlcc2-l7"), measurement=MeasurementModel(relative=0.02, absolute=1e-4),
+                                 seed=1, negative="mirrored")
+est = METHODS["lsq"]().fit(frame)
+sys.stdout.write(hashlib.sha256(est.covariance_.to_numpy().tobytes()).hexdigest())
+"""
+
+
+def test_the_covariance_is_the_same_to_the_last_bit_whatever_the_string_hashes():
+    """The propagated covariance summed each block's channels in a set's order, which follows the strings' hashes:
+    the main job's least-squares covariance then differed from one process to the next in its last bits (hash seeds 0
+    and 1 gave two sums). Two processes with those hash seeds: the same bytes."""
+    import os
+    import subprocess
+    import sys
+
+    digests = []
+    for seed in ("0", "1"):
+        run = subprocess.run([sys.executable, "-c", _COVARIANCE_BYTES], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": seed})
+        digests.append(run.stdout)
+    assert len(digests[0]) == 64 and digests[0] == digests[1]
