@@ -176,7 +176,7 @@ def tagged(variants: dict, names) -> dict:
         scaling = [t for t in tags if t.startswith("scaled")]
         if stem in variants and tags and set(tags) - set(scaling) <= set(TAGS):
             options = dict(out[stem])
-            for t in set(tags) - set(scaling):
+            for t in dict.fromkeys(t for t in tags if t not in scaling):  # in the name's order, not a set's
                 options.update(TAGS[t])
             if scaling:
                 options["discrepancy_scaling"] = float(scaling[0][len("scaled"):])
