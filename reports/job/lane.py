@@ -5,11 +5,11 @@ predictions, the captive-test design, the environment study and the seven report
 cores the second one idles meanwhile. So the local job hands these to a second lane:
 
 1. the held-out predictions and the captive prior on the measured runs (:func:`held_out`),
-2. the captive-test design and the environment study (:func:`design_and_environment`),
+2. the captive-test design and the environment study, and their reports (:func:`design_reports`),
 3. the validation report, once the least-squares Monte Carlo and the held-out predictions are there
    (:func:`write_validation`).
 
-The main process runs the Monte Carlo stages and writes the other reports meanwhile. Each task is a function of its
+The main process runs the Monte Carlo stages and writes the other four reports meanwhile. Each task is a function of its
 arguments alone (every random step seeded from the config), so a task gives the same numbers wherever it runs. The
 lane is a forkserver worker like the campaign pool's (:mod:`uq.campaign.workers`): it leaves SIGINT and SIGTERM to the
 main process, is killed with it on an error, and exits when it is gone. With one worker (``--workers 1``: this process
@@ -28,8 +28,8 @@ from uq.campaign.executors import Executor
 from uq.campaign.workers import available_cores
 
 
-LANE_NOTE = ("; the held-out predictions, the captive-test design, the environment study and the validation report "
-             "in a second process beside the Monte Carlo stages and the other reports")
+LANE_NOTE = ("; the held-out predictions, the captive-test design, the environment study and their reports, and the "
+             "validation report in a second process beside the Monte Carlo stages and the other reports")
 """What the run's footer adds to the executor where the lane is a process of its own."""
 
 
@@ -74,6 +74,18 @@ def design_and_environment(lsq: Identified, box, config: ReportConfig):
     space = lsq.space if lsq.space is not None else box
     env, env_s = _timed(environment.compute, lsq.ship, space, config.environment_n, config.seed)
     return design, env, {"design": design_s, "environment": env_s}
+
+
+def design_reports(lsq: Identified, box, config: ReportConfig, results, out: Path):
+    """:func:`design_and_environment`, then design.md and environment.md from them into ``out``
+    (:func:`reports.captive_design.write`, :func:`reports.environment.write`: they read those studies and the run's
+    provenance alone, so ``results`` may be the job's before its campaigns). Returns the studies, their wall times [s]
+    and ``{report: (files, headline)}``."""
+    from reports import captive_design, environment
+
+    results.design, results.environment, seconds = design_and_environment(lsq, box, config)
+    written = {"captive_design": captive_design.write(results, out), "environment": environment.write(results, out)}
+    return results.design, results.environment, seconds, written
 
 
 def write_validation(results, out: Path):

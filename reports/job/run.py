@@ -20,8 +20,8 @@ Stages (each printed to stderr as ``[k/n] ...``, campaigns with their own progre
    the measured runs: :mod:`reports.job.model_form`), the zig-zags over the box (parameter only) and the
    least-squares posterior with its model form (3 and 6: :mod:`reports.job.simulations`);
 7. the reports (:mod:`reports.sensitivity`, :mod:`~reports.bands`, :mod:`~reports.identification`,
-   :mod:`~reports.zigzag_growth`, :mod:`~reports.validation` (in the second process, beside the others),
-   :mod:`~reports.captive_design`, :mod:`~reports.environment`) and the index ``README.md``
+   :mod:`~reports.zigzag_growth`; in the second process, beside them, :mod:`~reports.validation`,
+   :mod:`~reports.captive_design` and :mod:`~reports.environment`) and the index ``README.md``
    (:mod:`reports.job.index_page`).
 """
 
@@ -39,7 +39,7 @@ from reports.job.config import ReportConfig
 from reports.job.identifiers import identify_all
 from reports.job.index_page import write_index
 from reports.job.inputs import Inputs, read_inputs
-from reports.job.lane import LANE_NOTE, design_and_environment, held_out, second_lane, write_validation
+from reports.job.lane import LANE_NOTE, design_reports, held_out, second_lane, write_validation
 from reports.job.results import Identified, JobResults
 from reports.job.simulations import imo_trials, montecarlo_studies, nominal_runs, sobol_studies
 from reports.job.stages import Stages
@@ -174,15 +174,17 @@ def run_report(
             with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
                 side["nominal"], side["imo"] = nominal_runs(sources), imo_trials(sources)
             beside = " (in a second process)" if lane.kind == "local" else ""
+            provenance.executor += LANE_NOTE if lane.kind == "local" else ""
             stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
             side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running))
             stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
             stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
-            side["design"] = lane.submit(design_and_environment, lsq, box, config)
+            before_campaigns = JobResults(config, provenance, inputs, identified, box, {}, {}, "", {}, {}, {},
+                                          list(sources), side["nominal"], model_forms=model_forms, imo=side["imo"])
+            side["design"] = lane.submit(design_reports, lsq, box, config, before_campaigns, out)
 
         campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms,
                                between=hand_over)
-        provenance.executor += LANE_NOTE if lane.kind == "local" else ""
         results = JobResults(config, provenance, inputs, identified, box, sources=list(sources),
                              nominal=side["nominal"], model_forms=model_forms, imo=side["imo"], **campaigns)
         with stage(f"writing the reports into {out}", "reports"):
@@ -210,31 +212,28 @@ REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validatio
 
 
 def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) -> dict[str, tuple[list[Path], str]]:
-    """The seven reports: ``{name: (files, headline)}``, in :data:`REPORTS`' order (the design and environment reports
-    where their studies ran).
+    """The seven reports: ``{name: (files, headline)}``, in :data:`REPORTS`' order.
 
     ``side``: the futures of the lane's studies (:func:`run_report`), which fill ``results`` as each is needed: the
     reports that read none of them first; validation.md in the ``lane`` (:func:`reports.job.lane.second_lane`) once
     the held-out predictions are in (it reads the least-squares Monte Carlo and those, as the bands and zig-zag growth
-    reports written here meanwhile do)."""
+    reports written here meanwhile do); design.md and environment.md come from the lane with their studies."""
     import importlib
 
     from reports.job.results import for_validation
 
     modules = {name: importlib.import_module(f"reports.{name}") for name in REPORTS}
-    written = {"sensitivity": modules["sensitivity"].write(results, out)}
+    written = {name: modules[name].write(results, out) for name in ("sensitivity", "identification")}
     results.holdout, results.captive_comparison, seconds = side["held"].result()
     results.provenance.wall_times.update(seconds)
     validation = lane.submit(write_validation, for_validation(results), out)
-    for name in ("bands", "identification", "zigzag_growth"):
+    for name in ("bands", "zigzag_growth"):
         written[name] = modules[name].write(results, out)
-    results.design, results.environment, seconds = side["design"].result()
+    results.design, results.environment, seconds, by_lane = side["design"].result()
     results.provenance.wall_times.update(seconds)
+    written |= by_lane
     written["validation"] = validation.result()
-    for name, computed in (("captive_design", results.design), ("environment", results.environment)):
-        if computed is not None:
-            written[name] = modules[name].write(results, out)
-    return {modules[name].NAME: written[name] for name in REPORTS if name in written}
+    return {modules[name].NAME: written[name] for name in REPORTS}
 
 
 def save_results(results: JobResults, folder: Path) -> list[Path]:
