@@ -1,5 +1,5 @@
-"""The job's second lane (reports.job.lane): a task in the second process gives what it gives in this one, an error
-comes back where the result is asked for, and the process goes with an error in the job."""
+"""The job's second lane (reports.job.lane): a task in the second process gives what it gives in this one, and the
+process goes with an error in the job (a task's error where its result is asked for: tests/uq/test_campaign.py)."""
 
 import os
 import time
@@ -20,10 +20,6 @@ from uq import ParameterSpace
 from uq.campaign.executors import Executor
 
 HAVE_RUNS = all(mmg.marin_run_path(r).is_file() for r in ("tc_-35", "tc_35", "zz_-20", "zz_20"))
-
-
-def _fail(text: str):
-    raise ValueError(text)
 
 
 def _pid_after(seconds: float) -> int:
@@ -67,14 +63,6 @@ def test_the_lanes_studies_give_in_the_second_process_the_numbers_they_give_here
         assert lane_env.td[depth][:3] == (mean, low, high)
         assert lane_env.td[depth][3:] == (n, what)
     assert lane_env.drift == here_env.drift
-
-
-@pytest.mark.parametrize("kind", ["serial", "local"])
-def test_a_failing_task_raises_where_its_result_is_asked_for(kind):
-    with Executor(kind, workers=1) as lane:
-        future = lane.submit(_fail, "no such run")
-        with pytest.raises(ValueError, match="no such run"):
-            future.result()
 
 
 def test_the_second_process_goes_with_an_error_in_the_job():

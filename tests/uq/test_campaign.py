@@ -149,6 +149,22 @@ def dask_cluster():
         yield cluster
 
 
+@pytest.mark.parametrize("kind", ["serial", "local", "dask"])
+def test_an_executor_hands_one_task_over_as_a_future(kind, request):
+    """``Executor.submit``: the task's result from ``result()`` (the sum of ten 0.1, exactly 1.0 by math.fsum), and its
+    error raised there, as each kind's own future does."""
+    import math
+
+    from uq.campaign.executors import Executor
+
+    scheduler = request.getfixturevalue("dask_cluster").scheduler_address if kind == "dask" else None
+    with Executor("local" if kind == "dask" else kind, scheduler, workers=1) as ex:
+        assert ex.submit(math.fsum, [0.1] * 10).result() == 1.0
+        failing = ex.submit(math.sqrt, -1.0)
+        with pytest.raises(ValueError, match="math domain error"):
+            failing.result()
+
+
 def _without_executor(ds):
     ds = ds.copy()
     ds.attrs.pop("executor", None)
