@@ -176,12 +176,14 @@ def run_report(
             beside = " (in a second process)" if lane.kind == "local" else ""
             provenance.executor += LANE_NOTE if lane.kind == "local" else ""
             stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
-            side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running))
+            side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running),
+                                       what="the job's held-out predictions")
             stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
             stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
             before_campaigns = JobResults(config, provenance, inputs, identified, box, {}, {}, "", {}, {}, {},
                                           list(sources), side["nominal"], model_forms=model_forms, imo=side["imo"])
-            side["design"] = lane.submit(design_reports, lsq, box, config, before_campaigns, out)
+            side["design"] = lane.submit(design_reports, lsq, box, config, before_campaigns, out,
+                                         what="the job's captive-test design and environment study")
 
         campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms,
                                between=hand_over)
@@ -226,7 +228,7 @@ def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) ->
     written = {name: modules[name].write(results, out) for name in ("sensitivity", "identification")}
     results.holdout, results.captive_comparison, seconds = side["held"].result()
     results.provenance.wall_times.update(seconds)
-    validation = lane.submit(write_validation, for_validation(results), out)
+    validation = lane.submit(write_validation, for_validation(results), out, what="the job's validation report")
     for name in ("bands", "zigzag_growth"):
         written[name] = modules[name].write(results, out)
     results.design, results.environment, seconds, by_lane = side["design"].result()

@@ -165,6 +165,28 @@ def test_an_executor_hands_one_task_over_as_a_future(kind, request):
             failing.result()
 
 
+@dataclass(frozen=True)
+class KillsItsWorker:
+    """A model whose call ends its own process with SIGKILL, as the out-of-memory killer would."""
+
+    def __call__(self, coefficients):
+        os.kill(os.getpid(), signal.SIGKILL)
+
+
+def test_a_worker_killed_from_outside_is_an_error_that_says_so():
+    """The pool's own error ("A process in the process pool was terminated abruptly") names neither the campaign nor
+    a cause: the campaign's, and a task's handed over with submit, do."""
+    from uq.campaign.executors import Executor
+
+    with pytest.raises(CampaignError, match="a worker process of the local pool ended abruptly while the campaign's "
+                                            r"chunks \(chunk \d+ among them\) ran \(killed from outside"):
+        montecarlo_campaign(KillsItsWorker(), _linear_space(), 64, seed=1,
+                            options=CampaignOptions(16, "local", progress=None))
+    with Executor("local", workers=1) as ex:
+        with pytest.raises(CampaignError, match="ended abruptly while the job's held-out predictions ran"):
+            ex.submit(KillsItsWorker(), None, what="the job's held-out predictions").result()
+
+
 def _without_executor(ds):
     ds = ds.copy()
     ds.attrs.pop("executor", None)

@@ -25,6 +25,34 @@ DEFAULT_WORKER_TIMEOUT = 60.0
 _DASK_POLL_S = 1.0
 
 
+def _worker_failure(exc: BaseException, what: str) -> BaseException:
+    """The error to raise for a local worker's ``exc``: a pool broken by a worker that ended abruptly becomes a
+    :class:`CampaignError` that says so and what was running (the pool's own message names neither)."""
+    if not isinstance(exc, cf.BrokenExecutor):
+        return exc
+    error = CampaignError(f"a worker process of the local pool ended abruptly while {what} ran (killed from outside: "
+                          "by the out-of-memory killer or a signal); run it again, with fewer workers or smaller "
+                          "chunks if memory is short")
+    error.__cause__ = exc
+    return error
+
+
+def _translated(future: cf.Future, what: str) -> cf.Future:
+    """A future with ``future``'s result, or its error through :func:`_worker_failure`."""
+    out = cf.Future()
+
+    def done(f: cf.Future) -> None:
+        if f.cancelled():
+            out.cancel()
+        elif f.exception() is not None:
+            out.set_exception(_worker_failure(f.exception(), what))
+        else:
+            out.set_result(f.result())
+
+    future.add_done_callback(done)
+    return out
+
+
 class Executor:
     """Runs ``model(chunk)`` tasks: serial, on a local process pool, or on a Dask cluster."""
 
@@ -94,15 +122,19 @@ class Executor:
         if self.kind == "serial" or len(items) < 2:
             return [fn(item) for item in items]
         if self.kind == "local":
-            return list(self._pool.map(fn, items))
+            try:
+                return list(self._pool.map(fn, items))
+            except cf.BrokenExecutor as exc:
+                raise _worker_failure(exc, f"{len(items)} mapped tasks") from exc
         futures = self._client.map(fn, items, key=[f"uq-map-{uuid.uuid4().hex[:8]}-{i}" for i in range(len(items))], pure=False)
         return self._client.gather(futures)
 
-    def submit(self, fn: Callable, *args) -> cf.Future:
+    def submit(self, fn: Callable, *args, what: str = "a task") -> cf.Future:
         """``fn(*args)`` on a worker, as a future, queued behind what was submitted before; serial: run now, its
-        result (or its error, raised again by ``result()``, as a pool's future does) in the future."""
+        result (or its error, raised again by ``result()``, as a pool's future does) in the future. ``what``: the
+        task in words, for the error if its worker ends abruptly (local)."""
         if self.kind == "local":
-            return self._pool.submit(fn, *args)
+            return _translated(self._pool.submit(fn, *args), what)
         if self.kind == "dask":
             return self._client.submit(fn, *args, pure=False)
         future = cf.Future()
@@ -118,7 +150,7 @@ class Executor:
         if self.kind == "serial":
             return fn(*args)
         if self.kind == "local":
-            future = self._pool.submit(fn, *args)
+            future = _translated(self._pool.submit(fn, *args), "the resource probe")
             for _ in range(self.workers - 1 if warm_up else 0):
                 self._pool.submit(*warm_up)
             return future.result()
@@ -158,7 +190,8 @@ class Executor:
                 for future in sorted(finished, key=pending.get):
                     index = pending.pop(future)
                     if future.exception() is not None:
-                        failure = failure or future.exception()
+                        failure = failure or _worker_failure(future.exception(), f"the campaign's chunks (chunk {index} "
+                                                             "among them)")
                     else:
                         on_result(index, future.result())  # keep what finished beside a failure
                 if failure is not None:
