@@ -19,11 +19,11 @@ order.
 
 from __future__ import annotations
 
-import time
 from pathlib import Path
 
 from reports.job.config import ReportConfig
 from reports.job.results import Identified
+from uq.campaign.estimate import timed_call
 from uq.campaign.executors import Executor
 from uq.campaign.workers import available_cores
 
@@ -40,12 +40,6 @@ def second_lane(workers: int | None, scheduler) -> Executor:
     return Executor("local" if local else "serial", workers=1)
 
 
-def _timed(fn, *args):
-    """``(fn(*args), its wall time [s])``."""
-    start = time.perf_counter()
-    return fn(*args), time.perf_counter() - start
-
-
 def held_out(lsq: Identified, config: ReportConfig, folders: list[Path] | None):
     """The held-out predictions of the measured free-running runs (:func:`reports.holdout.compute`; None where there
     are none) and the captive prior on them with the facility transfer (:func:`reports.transfer.compute`), with the
@@ -59,7 +53,7 @@ def held_out(lsq: Identified, config: ReportConfig, folders: list[Path] | None):
             transfer=config.facility_transfer)
         return held, comparison
 
-    (held, comparison), seconds = _timed(compute)
+    (held, comparison), seconds = timed_call(compute)
     return held, comparison, {"holdout": seconds}
 
 
@@ -70,9 +64,9 @@ def design_and_environment(lsq: Identified, box, config: ReportConfig):
     from reports import environment
     from reports.captive_design import compute as compute_design
 
-    design, design_s = _timed(compute_design, lsq.ship, config.measurement(), config.budget == "quick")
+    design, design_s = timed_call(compute_design, lsq.ship, config.measurement(), config.budget == "quick")
     space = lsq.space if lsq.space is not None else box
-    env, env_s = _timed(environment.compute, lsq.ship, space, config.environment_n, config.seed)
+    env, env_s = timed_call(environment.compute, lsq.ship, space, config.environment_n, config.seed)
     return design, env, {"design": design_s, "environment": env_s}
 
 

@@ -40,7 +40,7 @@ from reports.job.identifiers import identify_all
 from reports.job.index_page import write_index
 from reports.job.inputs import Inputs, read_inputs
 from reports.job.lane import LANE_NOTE, design_reports, held_out, second_lane, write_validation
-from reports.job.results import Identified, JobResults
+from reports.job.results import Identified, JobResults, for_validation
 from reports.job.simulations import imo_trials, montecarlo_studies, nominal_runs, sobol_studies
 from reports.job.stages import Stages
 from reports.provenance import Provenance
@@ -173,15 +173,18 @@ def run_report(
             stages and the first reports)."""
             with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
                 side["nominal"], side["imo"] = nominal_runs(sources), imo_trials(sources)
-            beside = " (in a second process)" if lane.kind == "local" else ""
-            provenance.executor += LANE_NOTE if lane.kind == "local" else ""
+            local = lane.kind == "local"
+            beside = " (in a second process)" if local else ""
+            provenance.executor += LANE_NOTE if local else ""
             stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
             side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running),
                                        what="the job's held-out predictions")
             stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
             stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
-            before_campaigns = JobResults(config, provenance, inputs, identified, box, {}, {}, "", {}, {}, {},
-                                          list(sources), side["nominal"], model_forms=model_forms, imo=side["imo"])
+            before_campaigns = JobResults(config, provenance, inputs, identified, box, sobol={}, posterior_sobol={},
+                                          posterior_note="", mc_turning={}, mc_turning_notes={}, mc_zigzag={},
+                                          sources=list(sources), nominal=side["nominal"], model_forms=model_forms,
+                                          imo=side["imo"])
             side["design"] = lane.submit(design_reports, lsq, box, config, before_campaigns, out,
                                          what="the job's captive-test design and environment study")
 
@@ -221,8 +224,6 @@ def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) ->
     the held-out predictions are in (it reads the least-squares Monte Carlo and those, as the bands and zig-zag growth
     reports written here meanwhile do); design.md and environment.md come from the lane with their studies."""
     import importlib
-
-    from reports.job.results import for_validation
 
     modules = {name: importlib.import_module(f"reports.{name}") for name in REPORTS}
     written = {name: modules[name].write(results, out) for name in ("sensitivity", "identification")}

@@ -133,7 +133,8 @@ def _by_device(disk: dict) -> dict:
     return out
 
 
-def _timed(call, *args):
+def timed_call(call, *args):
+    """``(call(*args), its wall time [s])``."""
     t0 = time.perf_counter()
     out = call(*args)
     return out, time.perf_counter() - t0
@@ -143,9 +144,9 @@ def measure(model, small, large) -> dict:
     """The probe itself, where a chunk runs (a pool worker, or a thread here): ``model`` on the inputs ``small``
     and ``large`` (after loading it on their first two rows): its timings, its peak of traced memory on ``small``
     (per sample, an upper bound: the fixed part counts too) and its outputs on ``large``."""
-    _, warm = _timed(model, small.select(slice(0, 2)))
-    _, t_small = _timed(model, small)
-    out, t_large = _timed(model, large)
+    _, warm = timed_call(model, small.select(slice(0, 2)))
+    _, t_small = timed_call(model, small)
+    out, t_large = timed_call(model, large)
     tracemalloc.start()
     try:
         model(small)
