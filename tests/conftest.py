@@ -4,6 +4,15 @@ import pytest
 import mmg
 
 
+def pytest_sessionstart(session):
+    """The simulation kernel compiled before the first test where it is not cached yet (a fresh machine, CI): its two
+    halves side by side in two processes, as a first ``mmguq report`` does (about 55 s against 80-90 s when the first
+    test to simulate compiles them one after the other); a cached kernel is only looked up."""
+    from mmg.simulation.numba_backend import prepare_kernel
+
+    prepare_kernel()
+
+
 @pytest.fixture(scope="session")
 def l7():
     return mmg.load_ship("kvlcc2-l7")

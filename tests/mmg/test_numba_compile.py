@@ -41,22 +41,38 @@ def test_nothing_when_it_is_ready(fresh_process, monkeypatch):
 
 
 def _fresh_cache_run(cache: Path) -> subprocess.CompletedProcess:
-    code = ("from mmg.simulation.numba_backend import kernel_ready, prepare_kernel\n"
-            "before = kernel_ready(); compiled = prepare_kernel(); print(before, compiled, kernel_ready())")
+    """One process with ``cache`` as its cache folder: whether the kernel was ready, whether prepare_kernel compiled
+    it, whether it is ready after, and how many processes compiled it beside this one, with their exit codes (none
+    where nothing was compiled)."""
+    code = ("from mmg.simulation import numba_backend as b\n"
+            "started, background = [], b.prepare_kernel_in_background\n"
+            "def spy(*args):\n    started.append(background(*args)); return started[-1]\n"
+            "b.prepare_kernel_in_background = spy\n"
+            "before = b.kernel_ready(); compiled = b.prepare_kernel()\n"
+            "processes = started[0].processes if started and started[0] is not None else []\n"
+            "print(before, compiled, b.kernel_ready(), len(processes), *[p.returncode for p in processes])")
     env = {**os.environ, "MMG_UQ_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
     return subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True, check=True,
                           timeout=900)
 
 
+@pytest.fixture(scope="module")
+def fresh_cache(tmp_path_factory):
+    """An empty cache folder and the first process's run in it (the one compile of the kernel that both slow tests
+    below look at: about a minute, so it is made once)."""
+    cache = tmp_path_factory.mktemp("kernel-cache")
+    return cache, _fresh_cache_run(cache)
+
+
 @pytest.mark.slow
-def test_a_fresh_machine_compiles_once_and_says_so(tmp_path):
+def test_a_fresh_machine_compiles_once_and_says_so(fresh_cache):
     """An empty cache folder: the first process compiles (one notice line) and leaves the kernel cached; the second
     finds it and says nothing."""
-    first = _fresh_cache_run(tmp_path)
-    assert first.stdout.split() == ["False", "True", "True"]
+    cache, first = fresh_cache
+    assert first.stdout.split()[:3] == ["False", "True", "True"]
     assert [line for line in first.stderr.splitlines() if line.startswith(NOTICE)] == [first.stderr.strip()]
-    second = _fresh_cache_run(tmp_path)
-    assert second.stdout.split() == ["True", "False", "True"]
+    second = _fresh_cache_run(cache)
+    assert second.stdout.split() == ["True", "False", "True", "0"]
     assert NOTICE not in second.stderr
 
 
@@ -81,16 +97,13 @@ def test_each_half_of_the_block_kernel_calls_only_its_model():
 
 
 @pytest.mark.slow
-def test_the_two_halves_compiled_side_by_side_make_the_kernel(tmp_path):
-    """An empty cache folder: prepare_kernel_in_background compiles the two halves in two processes, says so once, and
-    a later process finds the whole kernel ready and simulates with it as the numpy model does."""
-    code = ("import sys\nfrom mmg.simulation import numba_backend as b\n"
-            "compiling = b.prepare_kernel_in_background(); print(compiling.wait(), len(compiling.processes))")
-    env = {**os.environ, "MMG_UQ_CACHE_DIR": str(tmp_path), "PYTHONPATH": str(ROOT)}
-    first = subprocess.run([sys.executable, "-c", code], cwd=ROOT, env=env, capture_output=True, text=True,
-                           check=True, timeout=900)
-    assert first.stdout.split() == ["0", "2"]
+def test_the_two_halves_compiled_side_by_side_make_the_kernel(fresh_cache):
+    """An empty cache folder: prepare_kernel compiles the two halves in two processes (prepare_kernel_in_background),
+    says so once, and a later process finds the whole kernel ready and simulates with it as the numpy model does."""
+    cache, first = fresh_cache
+    assert first.stdout.split()[3:] == ["2", "0", "0"]
     assert [line for line in first.stderr.splitlines() if line.startswith(NOTICE)] == [first.stderr.strip()]
+    env = {**os.environ, "MMG_UQ_CACHE_DIR": str(cache), "PYTHONPATH": str(ROOT)}
     check = ("import numpy as np, mmg\nfrom mmg.simulation import numba_backend as nbk, numba_block as nb\n"
              "from mmg.simulation.simulate import Execution\nready = nbk.kernel_ready()\n"
              "l7 = mmg.load_ship('kvlcc2-l7'); c = l7.coefficients.repeat(3)\n"
