@@ -59,15 +59,15 @@ def _rates(traj: xr.Dataset, names, t: np.ndarray, raw: dict) -> dict:
     psi, x, y from the state (dpsi/dt = r; dx/dt, dy/dt by Y&Y eq. 1 kinematics, once for both), r from
     ``traj["r_rate"]`` where present (:func:`mmg.simulation.backends.yaw_accelerations`); otherwise second-order
     finite differences on the saved grid."""
-    variables = {SERIES[name][0] for name in names}
+    variables = list(dict.fromkeys(SERIES[name][0] for name in names))  # in the series' order, one process as the next
     out = {}
-    if variables & {"x", "y"}:
+    if "x" in variables or "y" in variables:
         u, v, psi = (traj[k].transpose("sample", "time").values for k in ("u", "v", "psi"))
         dx, dy = earth_velocity_components(u, v, psi)
         if "current_x" in traj:  # u, v are then relative to the water
             dx, dy = dx + traj["current_x"].values[:, None], dy + traj["current_y"].values[:, None]
         out["x"], out["y"] = dx, dy
-    for variable in variables - {"x", "y"}:
+    for variable in (v for v in variables if v not in ("x", "y")):
         if variable == "r" and "r_rate" in traj:
             out[variable] = traj["r_rate"].transpose("sample", "time").values
         elif variable == "psi":
