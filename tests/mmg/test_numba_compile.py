@@ -127,3 +127,26 @@ def test_the_two_halves_compiled_side_by_side_make_the_kernel(fresh_cache):
     # each half runs its own model: the extended one was the standard's when the halves' copies shared a name
     assert float(stop_gap) < 1e-9, "the crash stop's surge speed [m/s] or yaw rate [rad/s] differs from numpy's"
     assert float(yaw_gap) < 1e-12, "the crash stop's yaw accelerations [rad/s^2] differ from numpy's"
+
+
+def test_every_compiled_function_of_the_kernels_has_a_name_of_its_own():
+    """Numba names a compiled function by its module and qualified name (and a number counted in the process that
+    compiles it): two copies with one name, compiled in two processes and cached, let the kernel that loads second call
+    the other's code (the extended model's step ran the standard's, fixed by naming each variant's copies apart). Every
+    jitted function reachable from the kernel modules, their variants' scopes included, has a qualified name no other
+    has."""
+    from numba.core.registry import CPUDispatcher
+
+    from mmg.simulation import numba_block, numba_kernels
+
+    seen, stack = {}, [vars(numba_block), vars(numba_kernels)]
+    while stack:
+        for value in stack.pop().values():
+            if isinstance(value, CPUDispatcher) and id(value) not in {id(d) for d in seen.values()}:
+                name = f"{value.py_func.__module__}.{value.py_func.__qualname__}"
+                assert name not in seen, f"two compiled functions named {name}"
+                seen[name] = value
+                stack.append(value.py_func.__globals__)
+    copies = {f"mmg.simulation.numba_block.{fn}_{variant}" for fn in ("_stage", "_step", "_blocks", "_yaw_rates")
+              for variant in ("standard", "extended")}
+    assert copies <= set(seen), f"the block loop's variants' copies, missing: {sorted(copies - set(seen))}"
