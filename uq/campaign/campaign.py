@@ -71,8 +71,8 @@ class CampaignOptions:
     :func:`~uq.campaign.progress.resolve_progress`; ``force``: run even where the estimate exceeds the memory or
     disk there is; ``probe``: False leaves the probe, its estimate and its refusal out (``force`` still overrides the
     check made without a probe: a Sobol design's memory); ``output``: where the result will be written (its
-    folder's free space is checked before the start); ``worker_timeout``: seconds a Dask campaign waits for a worker. Sobol and Monte Carlo take it as
-    ``options``."""
+    folder's free space is checked before the start); ``worker_timeout``: seconds a Dask campaign waits for a
+    worker. Sobol and Monte Carlo take it as ``options``."""
 
     chunk_size: int = DEFAULT_CHUNK_SIZE
     executor: str | Executor = "local"
