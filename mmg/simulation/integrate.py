@@ -1,6 +1,10 @@
-"""Fixed-step classical Runge-Kutta (RK4) for batched states; knows nothing about ships."""
+"""Fixed-step classical Runge-Kutta (RK4) for batched states, and the time of an event inside a step; knows nothing
+about ships. The event's root iteration is compiled by Numba where it is installed (cached with the simulation
+kernel: one call per event step instead of a dozen array operations per iteration, the same bits)."""
 
 from __future__ import annotations
+
+import functools
 
 import numpy as np
 
@@ -41,12 +45,30 @@ def crossing_time(t0, dt, g0: np.ndarray, g1: np.ndarray, slope0=None, slope1=No
     with np.errstate(divide="ignore", invalid="ignore"):
         frac = np.clip(np.where(g1 != g0, g0 / (g0 - g1), 1.0), 0.0, 1.0)
         if slope0 is not None and slope1 is not None:
-            frac = _hermite_root(g0, g1, dt * slope0, dt * slope1, frac)
+            frac = hermite_root(g0, g1, dt * slope0, dt * slope1, frac)
     return t0 + dt * frac
 
 
-def _hermite_root(g0, g1, d0, d1, s, iterations: int = 12):
-    """Root in [0, 1] of the cubic Hermite through (0, g0, d0) and (1, g1, d1), g0 < 0 <= g1, from ``s``."""
+ROOT_ITERATIONS = 12
+"""Newton-in-a-bracket iterations of :func:`hermite_root`: from the straight line's root, enough to reach the cubic's
+to rounding on every event step of the standard manoeuvres."""
+
+
+def hermite_root(g0, g1, d0, d1, s) -> np.ndarray:
+    """Root in [0, 1] of the cubic Hermite through (0, g0, d0) and (1, g1, d1), g0 < 0 <= g1, from ``s``, per
+    sample: :func:`_hermite_root_loop` compiled by Numba (:func:`compiled_root`), else :func:`_hermite_root`; the
+    same bits either way (each term is rounded as numpy rounds it)."""
+    g0, g1, d0, d1, s = (np.ascontiguousarray(a, dtype=float) for a in np.broadcast_arrays(g0, g1, d0, d1, s))
+    root = compiled_root()
+    if root is None or s.ndim != 1:
+        return _hermite_root(g0, g1, d0, d1, s)
+    out = np.empty(s.shape)
+    root(g0, g1, d0, d1, s, ROOT_ITERATIONS, out)
+    return out
+
+
+def _hermite_root(g0, g1, d0, d1, s, iterations: int = ROOT_ITERATIONS):
+    """:func:`hermite_root` as numpy array operations (without Numba; the loop's reference)."""
     # H(s) = g0 + d0 s + a s^2 + b s^3
     a = 3.0 * (g1 - g0) - 2.0 * d0 - d1
     b = 2.0 * (g0 - g1) + d0 + d1
@@ -57,3 +79,34 @@ def _hermite_root(g0, g1, d0, d1, s, iterations: int = 12):
         step = s - h / (d0 + s * (2.0 * a + 3.0 * s * b))
         s = np.where((step >= lo) & (step <= hi), step, 0.5 * (lo + hi))
     return s
+
+
+def _hermite_root_loop(g0, g1, d0, d1, s0, iterations, out):
+    """``out[i]``: :func:`_hermite_root` for sample i, each term as it rounds there (one call per event step instead
+    of a dozen array operations per iteration)."""
+    for i in range(s0.size):
+        a = 3.0 * (g1[i] - g0[i]) - 2.0 * d0[i] - d1[i]
+        b = 2.0 * (g0[i] - g1[i]) + d0[i] + d1[i]
+        s, lo, hi = s0[i], 0.0, 1.0
+        for _ in range(iterations):
+            h = g0[i] + s * (d0[i] + s * (a + s * b))
+            if h < 0.0:
+                lo = s
+            else:
+                hi = s
+            step = s - h / (d0[i] + s * (2.0 * a + 3.0 * s * b))
+            s = step if step >= lo and step <= hi else 0.5 * (lo + hi)
+        out[i] = s
+
+
+@functools.cache
+def compiled_root():
+    """:func:`_hermite_root_loop` compiled by Numba and cached with the simulation kernel (None without Numba)."""
+    try:
+        import numba
+
+        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
+    except ImportError:
+        return None
+    with caching_in(CACHE_DIR):
+        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_root_loop)

@@ -54,13 +54,18 @@ def numba_available() -> bool:
 
 def _dispatchers(kernel: str):
     from mmg.simulation import numba_block, numba_kernels
+    from mmg.simulation.integrate import compiled_root
 
-    return (numba_block.rk4_blocks, numba_block.yaw_rate_blocks) if kernel == "block" else (numba_kernels.rk4_batch,)
+    events = tuple(root for root in (compiled_root(),) if root is not None)  # every kernel's events: each step's root
+    if kernel == "block":
+        return (numba_block.rk4_blocks, numba_block.yaw_rate_blocks) + events
+    return (numba_kernels.rk4_batch,) + events
 
 
 def kernel_ready(kernel: str = "block") -> bool:
-    """Whether ``kernel`` (the block kernel: its step and its yaw accelerations) is compiled in this process, or
-    cached on disk for this model's source (its first call loads it)."""
+    """Whether ``kernel`` (the block kernel: its step and its yaw accelerations; either kernel: the events' root,
+    :func:`mmg.simulation.integrate.hermite_root`) is compiled in this process, or cached on disk for this model's
+    source (its first call loads it)."""
     return all(_ready(dispatcher) for dispatcher in _dispatchers(kernel))
 
 
@@ -111,12 +116,14 @@ step and yaw accelerations, and the extended model's."""
 def load_kernel(kernel: str = "block", part: str | None = None) -> None:
     """Have ``kernel`` in this process: loaded from its cache, or compiled (:func:`compile_notice`) where there is
     none; the block kernel's yaw accelerations at saved states (:meth:`NumbaStepper.yaw_accelerations`) too, the
-    standard's and the extended model's. One step of one sample whose particulars and coefficients are all 1 (the
+    standard's and the extended model's, and the events' root (:func:`mmg.simulation.integrate.hermite_root`, with
+    the standard half). One step of one sample whose particulars and coefficients are all 1 (the
     kernels' one signature depends on the types only). ``part`` (:data:`PARTS`): only that half of the block kernel,
     called with the same argument types (:func:`prepare_kernel_in_background` compiles the two side by side)."""
     from mmg.coefficients import PARAMETERS, Coefficients
     from mmg.model.rudder import RudderState
     from mmg.ship import Particulars
+    from mmg.simulation.integrate import hermite_root
 
     if part is not None and (kernel != "block" or part not in PARTS):
         raise ValueError(f"part applies to the block kernel: one of {', '.join(PARTS)}, got {part!r} ({kernel!r})")
@@ -124,6 +131,8 @@ def load_kernel(kernel: str = "block", part: str | None = None) -> None:
     stepper = NumbaStepper(unit, Coefficients(PARAMETERS, np.ones((1, len(PARAMETERS)))), np.ones(1), kernel=kernel)
     with np.errstate(all="ignore"), _half(stepper, part):
         stepper.step(0.0, np.ones((6, 1)), 0.1, RudderState.at_rest(1, 0.5, 1.0))
+        if part != "extended":  # the events' root (mmg.simulation.integrate.hermite_root): with the standard half
+            hermite_root(-np.ones(1), *np.ones((4, 1)))
         if kernel == "block":  # a state outside the standard's regime: the extended model's kernel too (a zig-zag
             # Sobol meets such states; compiled there, each worker would compile it again)
             stepper.yaw_accelerations(*np.ones((6, 1, 1)))

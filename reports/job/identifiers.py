@@ -81,7 +81,9 @@ def identify_all(inputs: Inputs, config: ReportConfig, stage: Stages, progress: 
     threads = max(1, min(2, os.cpu_count() or 1))
     with stage(f"identification: {names} on the same captive frame", "identification"), _warnings_by_fit(), \
             ThreadPoolExecutor(threads) as pool:
-        fits = {method: pool.submit(_fit, method, inputs.frame, config) for method in METHODS}
+        # the slowest first (the ANN, then the SVM): least squares, a fraction of a second, follows on the first
+        # thread free, so the ANN does not wait for it
+        fits = {method: pool.submit(_fit, method, inputs.frame, config) for method in reversed(METHODS)}
         for method in METHODS:
             est, caught, cpu = fits[method].result()
             space, note = uncertainty_space(est)

@@ -117,6 +117,30 @@ def test_crossing_time_on_a_cubic_is_exact():
     assert abs(linear[0] - 0.3) > 0.05
 
 
+def test_compiled_event_root_is_the_array_iteration_to_the_last_bit():
+    """The events' root (mmg.simulation.integrate.hermite_root, compiled by Numba) against the same iteration as numpy
+    array operations: every bit equal over brackets spanning ten decades, NaN slopes (bisection only) and a flat
+    bracket (g0 == g1)."""
+    pytest.importorskip("numba")
+    from mmg.simulation import integrate
+
+    assert integrate.compiled_root() is not None
+    rng = np.random.default_rng(7)
+    for trial in range(300):
+        n = int(rng.integers(1, 200))
+        g0, g1, d0, d1 = (draw(n) * 10.0 ** rng.uniform(-8, 2, n) for draw in (
+            lambda n: -rng.exponential(1.0, n), lambda n: rng.exponential(1.0, n),
+            lambda n: rng.normal(0.0, 3.0, n), lambda n: rng.normal(0.0, 3.0, n)))
+        if trial % 7 == 0:
+            d1[: n // 3] = np.nan
+        if trial % 11 == 0:
+            g1[: n // 4] = g0[: n // 4]
+        with np.errstate(all="ignore"):
+            start = np.clip(np.where(g1 != g0, g0 / (g0 - g1), 1.0), 0.0, 1.0)
+            reference = integrate._hermite_root(g0, g1, d0, d1, start)
+        np.testing.assert_array_equal(integrate.hermite_root(g0, g1, d0, d1, start), reference)
+
+
 def test_series_at_the_default_step_match_adaptive_solution(l7):
     """The campaigns' time series (heading, yaw rate on a grid) from the coarse default step: cubic
     Hermite between saved points with dpsi/dt = r and dr/dt from the model, within 0.05 deg / 0.05 deg/s."""
