@@ -133,14 +133,9 @@ def load_series_kernel() -> None:
 @functools.cache
 def _hermite_rows():
     """:func:`_hermite_loop` compiled by Numba (cached with the simulation kernel), or as it is without Numba."""
-    try:
-        import numba
+    from mmg.simulation.numba_backend import compiled
 
-        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
-    except ImportError:
-        return _hermite_loop
-    with caching_in(CACHE_DIR):
-        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_loop)
+    return compiled(_hermite_loop) or _hermite_loop
 
 
 def interpolate_series(traj: xr.Dataset, name: str, time: np.ndarray) -> np.ndarray:

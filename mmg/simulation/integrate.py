@@ -102,11 +102,6 @@ def _hermite_root_loop(g0, g1, d0, d1, s0, iterations, out):
 @functools.cache
 def compiled_root():
     """:func:`_hermite_root_loop` compiled by Numba and cached with the simulation kernel (None without Numba)."""
-    try:
-        import numba
+    from mmg.simulation.numba_backend import compiled
 
-        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
-    except ImportError:
-        return None
-    with caching_in(CACHE_DIR):
-        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(_hermite_root_loop)
+    return compiled(_hermite_root_loop)

@@ -52,6 +52,20 @@ def numba_available() -> bool:
     return True
 
 
+def compiled(fn):
+    """``fn`` compiled by Numba (nopython, without the GIL, numpy's error model: each term rounds as numpy's would) and
+    cached with the simulation kernel (:data:`mmg.simulation.numba_kernels.CACHE_DIR`); None without Numba. For the
+    small loops beside the kernel: the events' root, the campaign series' interpolation."""
+    try:
+        import numba
+
+        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
+    except ImportError:
+        return None
+    with caching_in(CACHE_DIR):
+        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(fn)
+
+
 def _dispatchers(kernel: str):
     from mmg.simulation import numba_block, numba_kernels
     from mmg.simulation.integrate import compiled_root
