@@ -68,18 +68,15 @@ def compiled(fn):
 
 def _dispatchers(kernel: str):
     from mmg.simulation import numba_block, numba_kernels
-    from mmg.simulation.integrate import compiled_root
 
-    events = tuple(root for root in (compiled_root(),) if root is not None)  # every kernel's events: each step's root
-    if kernel == "block":
-        return (numba_block.rk4_blocks, numba_block.yaw_rate_blocks) + events
-    return (numba_kernels.rk4_batch,) + events
+    return (numba_block.rk4_blocks, numba_block.yaw_rate_blocks) if kernel == "block" else (numba_kernels.rk4_batch,)
 
 
 def kernel_ready(kernel: str = "block") -> bool:
-    """Whether ``kernel`` (the block kernel: its step and its yaw accelerations; either kernel: the events' root,
-    :func:`mmg.simulation.integrate.hermite_root`) is compiled in this process, or cached on disk for this model's
-    source (its first call loads it)."""
+    """Whether ``kernel`` (the block kernel: its step and its yaw accelerations) is compiled in this process, or
+    cached on disk for this model's source (its first call loads it). The small loops beside it (:func:`compiled`:
+    the events' root) are not asked: compiled with the kernel's standard half (:func:`load_kernel`), and where their
+    own file changed since, again on their first call, in a second."""
     return all(_ready(dispatcher) for dispatcher in _dispatchers(kernel))
 
 
