@@ -133,7 +133,7 @@ def load_series_kernel() -> None:
 @functools.cache
 def _hermite_rows():
     """:func:`_hermite_loop` compiled by Numba (cached with the simulation kernel), or as it is without Numba."""
-    from mmg.simulation.numba_backend import compiled
+    from mmg.simulation.jit import compiled
 
     return compiled(_hermite_loop) or _hermite_loop
 

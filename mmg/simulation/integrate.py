@@ -102,6 +102,6 @@ def _hermite_root_loop(g0, g1, d0, d1, s0, iterations, out):
 @functools.cache
 def compiled_root():
     """:func:`_hermite_root_loop` compiled by Numba and cached with the simulation kernel (None without Numba)."""
-    from mmg.simulation.numba_backend import compiled
+    from mmg.simulation.jit import compiled
 
     return compiled(_hermite_root_loop)

@@ -52,20 +52,6 @@ def numba_available() -> bool:
     return True
 
 
-def compiled(fn):
-    """``fn`` compiled by Numba (nopython, without the GIL, numpy's error model: each term rounds as numpy's would) and
-    cached with the simulation kernel (:data:`mmg.simulation.numba_kernels.CACHE_DIR`); None without Numba. For the
-    small loops beside the kernel: the events' root, the campaign series' interpolation."""
-    try:
-        import numba
-
-        from mmg.simulation.numba_kernels import CACHE_DIR, caching_in
-    except ImportError:
-        return None
-    with caching_in(CACHE_DIR):
-        return numba.njit(cache=CACHE_DIR is not None, nogil=True, error_model="numpy")(fn)
-
-
 def _dispatchers(kernel: str):
     from mmg.simulation import numba_block, numba_kernels
 
@@ -74,9 +60,9 @@ def _dispatchers(kernel: str):
 
 def kernel_ready(kernel: str = "block") -> bool:
     """Whether ``kernel`` (the block kernel: its step and its yaw accelerations) is compiled in this process, or
-    cached on disk for this model's source (its first call loads it). The small loops beside it (:func:`compiled`:
-    the events' root) are not asked: compiled with the kernel's standard half (:func:`load_kernel`), and where their
-    own file changed since, again on their first call, in a second."""
+    cached on disk for this model's source (its first call loads it). The small loops beside it
+    (:func:`mmg.simulation.jit.compiled`: the events' root) are not asked: compiled with the kernel's standard half
+    (:func:`load_kernel`), and where their own file changed since, again on their first call, in a second."""
     return all(_ready(dispatcher) for dispatcher in _dispatchers(kernel))
 
 
