@@ -50,8 +50,8 @@ def crossing_time(t0, dt, g0: np.ndarray, g1: np.ndarray, slope0=None, slope1=No
 
 
 ROOT_ITERATIONS = 12
-"""Newton-in-a-bracket iterations of :func:`hermite_root`: from the straight line's root, enough to reach the cubic's
-to rounding on every event step of the standard manoeuvres."""
+"""Newton-in-a-bracket iterations of :func:`hermite_root`, from the straight line's root: the simulator's count since
+it located events on the cubic (tests/mmg/test_convergence.py finds a cubic's root with it to 1e-14)."""
 
 
 def hermite_root(g0, g1, d0, d1, s) -> np.ndarray:
