@@ -67,7 +67,9 @@ def _rates(traj: xr.Dataset, names, t: np.ndarray, raw: dict) -> dict:
         if "current_x" in traj:  # u, v are then relative to the water
             dx, dy = dx + traj["current_x"].values[:, None], dy + traj["current_y"].values[:, None]
         out["x"], out["y"] = dx, dy
-    for variable in (v for v in variables if v not in ("x", "y")):
+    for variable in variables:
+        if variable in ("x", "y"):
+            continue  # both from the kinematics above
         if variable == "r" and "r_rate" in traj:
             out[variable] = traj["r_rate"].transpose("sample", "time").values
         elif variable == "psi":

@@ -128,9 +128,10 @@ def test_compiled_event_root_is_the_array_iteration_to_the_last_bit():
     rng = np.random.default_rng(7)
     for trial in range(300):
         n = int(rng.integers(1, 200))
-        g0, g1, d0, d1 = (draw(n) * 10.0 ** rng.uniform(-8, 2, n) for draw in (
-            lambda n: -rng.exponential(1.0, n), lambda n: rng.exponential(1.0, n),
-            lambda n: rng.normal(0.0, 3.0, n), lambda n: rng.normal(0.0, 3.0, n)))
+        g0 = -rng.exponential(1.0, n) * 10.0 ** rng.uniform(-8, 2, n)
+        g1 = rng.exponential(1.0, n) * 10.0 ** rng.uniform(-8, 2, n)
+        d0 = rng.normal(0.0, 3.0, n) * 10.0 ** rng.uniform(-8, 2, n)
+        d1 = rng.normal(0.0, 3.0, n) * 10.0 ** rng.uniform(-8, 2, n)
         if trial % 7 == 0:
             d1[: n // 3] = np.nan
         if trial % 11 == 0:
