@@ -28,9 +28,11 @@ captive sources, ``''`` none). Every variant is steered as issue 15's fit
 about its own approach course; ``NAME@helm``, each run's rudder neutral angle the helm it held on its approach (the
 two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@turn-neutral``,
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
-index's size to the power g; ``NAME@per-kind``, the zig-zags from the calibrated set and the turns from a turn-neutral
-fit of the same runs (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm``, calibrate's
-default, :data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
+index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
+are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@per-kind``, the zig-zags
+from the calibrated set and the turns from a turn-neutral fit of the same runs
+(:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm`` and ``@t8``, calibrate's default,
+:data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
 C2+- too (10 % prior, as gamma_R); ``+<terms>-<how>`` the single screw's asymmetry (``delta0``, ``NP0``, ``YP0-NP0``,
 ``asym`` = all three) with the HMRI static rudder tests' prior (``hmri``, scaled with the rest) or a zero-mean one the
 size of the HMRI value (``free``, an assumption); ``-turns-w<w>`` weights the turning residuals w times. A run without
@@ -60,20 +62,32 @@ from mmg.io.runs import read_run
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import TRANSFER_STEERING, facility_transfer, leave_one_out, summarise
 from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE
-from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RUN_STEERING, fit_indices
+from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RESIDUAL_DOF, RUN_STEERING, fit_indices
 from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_targets
 from surrogate.calibration.index_targets import INDEX_KINDS
 
 TURN_KINDS = ("advance", "tactical_diameter")
-CALIBRATE_DEFAULT = "calibrated-hmri-x2@course@helm@per-kind"
+CALIBRATE_DEFAULT = f"calibrated-hmri-x2@course@helm@per-kind@t{RESIDUAL_DOF:g}"
 """The variant ``mmguq calibrate`` runs with its defaults (prior scale 2, :data:`RUN_STEERING`, the per-kind turns of
-:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`)."""
+:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`, Student-t residuals of
+:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF` degrees of freedom)."""
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
                     "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm",
-                    CALIBRATE_DEFAULT)
+                    "calibrated-hmri-x2@course@helm@per-kind", CALIBRATE_DEFAULT)
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
 TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
         "per-kind": {"turns": "turn-neutral"}}
+NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof"}
+"""Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals."""
+GAUSSIAN = {**FACILITY_STEERING, "residual_dof": None}
+"""What an untagged variant fits with: issue 15's steering and Gaussian residuals (the fit before the tags)."""
+
+
+def _number(text: str) -> float | None:
+    try:
+        return float(text)
+    except ValueError:
+        return None
 
 
 def measured_targets(ship):
@@ -117,7 +131,7 @@ def facility_holdout(ship, targets, prior, n_samples: int, seed: int) -> dict:
     marin = [t for t in targets if t.facility == "MARIN"]
     hsva = [t for t in targets if t.facility == "HSVA"]
     out = {}
-    fit = fit_indices(ship, marin, prior, **FACILITY_STEERING)  # issue 15's steering, as the README's figures
+    fit = fit_indices(ship, marin, prior, **GAUSSIAN)  # issue 15's fit, as the README's figures
     out["index fit"] = summarise(predict_targets(ship, fit, hsva, n_samples=n_samples, seed=seed).rows)
     runs = {n: read_marin(n, model_scale=True, scale=MARIN_SCALE) for n in MARIN_RUNS}
     base = prior.base
@@ -170,16 +184,16 @@ def extended_variants(ship, hmri: CaptivePrior, scales=(DEFAULT_PRIOR_SCALE,)) -
 def tagged(variants: dict, names) -> dict:
     """``variants`` with each of ``names`` of the form ``STEM@tag@...`` added (module docstring); unknown names
     are left for the caller to report."""
-    out = {n: {**FACILITY_STEERING, **options} for n, options in variants.items()}
+    out = {n: {**GAUSSIAN, **options} for n, options in variants.items()}
     for name in names:
         stem, *tags = name.split("@")
-        scaling = [t for t in tags if t.startswith("scaled")]
-        if stem in variants and tags and set(tags) - set(scaling) <= set(TAGS):
+        numbers = {t: number for t in tags for prefix, key in NUMBER_TAGS.items()
+                   if t.startswith(prefix) and (number := _number(t[len(prefix):])) is not None}
+        if stem in variants and tags and set(tags) - set(numbers) <= set(TAGS):
             options = dict(out[stem])
-            for t in dict.fromkeys(t for t in tags if t not in scaling):  # in the name's order, not a set's
-                options.update(TAGS[t])
-            if scaling:
-                options["discrepancy_scaling"] = float(scaling[0][len("scaled"):])
+            for t in dict.fromkeys(tags):  # in the name's order, not a set's
+                options.update(TAGS[t] if t in TAGS else
+                               {key: numbers[t] for prefix, key in NUMBER_TAGS.items() if t.startswith(prefix)})
             out[name] = options
     return out
 

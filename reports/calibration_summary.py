@@ -6,6 +6,7 @@ import math
 
 from mmg.intervals import MIN_SAMPLES_95
 from surrogate.calibration.held_out import has_band
+from surrogate.calibration.index_targets import KIND_UNITS
 
 POOLED = "other facilities"
 """The name shown for the procedure of a facility no fitted run comes from (``"*"`` in the report:
@@ -26,8 +27,11 @@ def format_index_calibration(report: dict) -> str:
         if abs(e["drift"]) >= 0.05 or e["std"] < 0.95 * e["prior_std"]:
             lines.append(f"| {e['name']} | {_f(e['prior'], '.4g')} | {_f(e['estimate'], '.4g')} | "
                          f"{_f(e['std'] / e['prior_std'], '.2f')} | {_f(e['drift'], '+.2f')} |")
-    lines += ["", "Model-form discrepancy (std, from the fitted runs' leverage-corrected residuals): "
-              + ", ".join(f"{k} {_f(v, '.3g')}" for k, v in sorted(report["discrepancy"].items())) + ".",
+    nu = report.get("options", {}).get("residual_dof")
+    lines += ["", ("Model-form discrepancy (std, from the fitted runs' leverage-corrected residuals): " if nu is None
+                   else f"Model-form discrepancy (scale of the fit's Student-t residuals, {nu:g} degrees of freedom, "
+                        "from the fitted runs' weighted, leverage-corrected residuals): ")
+              + ", ".join(f"{k} {_f(v, '.3g')} {KIND_UNITS[k]}" for k, v in sorted(report["discrepancy"].items())) + ".",
               "Steering procedures (zig-zag reversal delay, heading reference offset), per facility of the fitted runs "
               "and for any other facility (the facilities' mean reversal delay, no heading offset): "
               + "; ".join(f"{POOLED if f == '*' else f}: {_f(p['reversal_delay_s'], '.3f')} s, "
@@ -38,7 +42,7 @@ def format_index_calibration(report: dict) -> str:
         lines += ["", f"Turning set ({turns['rule']}): {turns['fitted_directions']} directions fitted; "
                   + (", ".join(f"{e['name']} {_f(e['estimate'], '.4g')} ({_f(e['drift'], '+.2f')} prior std)"
                                for e in moved) if moved else "every coefficient at its prior")
-                  + "; model-form discrepancy " + ", ".join(f"{k} {_f(v, '.3g')}" for k, v in
+                  + "; model-form discrepancy " + ", ".join(f"{k} {_f(v, '.3g')} {KIND_UNITS[k]}" for k, v in
                                                          sorted(turns["discrepancy"].items())) + "."]
     for title, rows in (("Fitted runs", report["fitted"]), ("Predicted runs", report["predicted"])):
         if not rows:

@@ -50,6 +50,8 @@ def _calibrate_indices(args) -> int:
         steering["heading_reference"] = args.heading_reference
     if args.neutral_helm is not None:
         steering["neutral_helm"] = args.neutral_helm
+    if args.residual_dof is not None:
+        steering["residual_dof"] = _residual_dof(args.residual_dof)
     asymmetry = _asymmetry_terms(args.asymmetry)
     if "delta_0" in asymmetry and steering["neutral_helm"]:
         raise UsageError("--asymmetry delta_0 fits the rudder's neutral angle, which the default neutral helm sets to "
@@ -66,6 +68,19 @@ def _calibrate_indices(args) -> int:
     return 0
 
 
+def _residual_dof(text: str) -> float | None:
+    """``--residual-dof``: a positive number of degrees of freedom, or ``gaussian`` (None)."""
+    if text.strip().lower() == "gaussian":
+        return None
+    try:
+        nu = float(text)
+    except ValueError:
+        nu = float("nan")
+    if not (nu > 0 and nu != float("inf")):
+        raise UsageError(f"--residual-dof takes a positive number of degrees of freedom or gaussian, got {text!r}")
+    return nu
+
+
 def _asymmetry_terms(text: str | None) -> tuple[str, ...]:
     """``--asymmetry``: the single screw's terms to fit (names, or ``all``)."""
     from mmg.coefficients import ASYMMETRY
@@ -79,7 +94,7 @@ def _asymmetry_terms(text: str | None) -> tuple[str, ...]:
     return terms
 
 
-INDEX_ONLY = ("heading_reference", "neutral_helm", "asymmetry", "unmeasured", "turns")
+INDEX_ONLY = ("heading_reference", "neutral_helm", "residual_dof", "asymmetry", "unmeasured", "turns")
 """Options of the index fit that --method replay does not take."""
 
 
@@ -135,6 +150,10 @@ def add_calibrate_parser(sub) -> None:
     cal.add_argument("--neutral-helm", action=argparse.BooleanOptionalAction, default=None,
                      help="indices: each run's rudder neutral angle is the helm it held on its approach (default: on; "
                           "--no-neutral-helm: the earlier default)")
+    cal.add_argument("--residual-dof", default=None, metavar="NU",
+                     help="indices: the fit's residuals are Student-t with NU degrees of freedom (default: the cross-"
+                          "validated 8), so a run the model cannot follow pulls the coefficients less; gaussian: the "
+                          "earlier fit")
     cal.add_argument("--asymmetry", default=None,
                      help="indices: also fit the single screw's asymmetry terms delta_0, Y_P0, N_P0 (comma-separated, "
                           "or all), with their prior from a --prior file that carries them (mmguq identify "

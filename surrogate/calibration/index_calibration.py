@@ -246,8 +246,11 @@ def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_run
         "summary_predicted": summarise(held_out) if held_out else None,
         "notes": list(fit.notes) + [
             "bands: posterior parameter uncertainty plus the model-form discrepancy estimated from the fitted runs' "
-            "leverage-corrected residuals (surrogate.calibration.index_fit); an index kind no fitted run measured "
-            "gets a stated discrepancy (its row's discrepancy_source)",
+            "leverage-corrected residuals (surrogate.calibration.index_fit)"
+            + ("" if fit.options.get("residual_dof") is None else
+               f", the residuals Student-t with {fit.options['residual_dof']:g} degrees of freedom (a run the model "
+               "cannot follow pulls the coefficients less)")
+            + "; an index kind no fitted run measured gets a stated discrepancy (its row's discrepancy_source)",
             f"steering: each facility's measured reversal delay; {steering}; {helm}",
             "turns: " + (TURN_RULE + " (rows with set 'turning'; the file's [manoeuvre_sets.turning])"
                          if turn_fit is not None else "from the main set (--turns calibrated)")] + ([

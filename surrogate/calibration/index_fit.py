@@ -28,10 +28,14 @@ regularised linearised fit (E[e_i^2] = sigma^2 (1 - h_ii)), pooled with a weak p
 pseudo-observations at the published experimental uncertainty (REFERENCE §3: +-1 deg on overshoots,
 +-0.1 Lpp on advance and tactical diameter). The exact leave-one-out residuals of the linearised
 fit, e_i / (1 - h_ii), are kept as ``loo_residuals``. The residual weights W are 1 / discrepancy^2, re-estimated and the
-fit repeated ``passes`` times. A prediction's band draws coefficient samples from the posterior
-in the fitted directions (Laplace; the others held at the prior mean, as in the fit, so that what
-they get wrong is counted once, in the discrepancy), simulates them, and adds a Student-t
-discrepancy draw with the kind's degrees of freedom (NU0 + residuals of that kind): the band holds
+fit repeated ``passes`` times. The residuals are Student-t (:data:`RESIDUAL_DOF` degrees of freedom), a scale
+mixture of normals: each pass weights a residual by (nu + 1) / (nu + t^2), t it in units of its kind's discrepancy,
+and the discrepancy is the weighted estimate above (the EM iteration of Lange, Little & Taylor 1989, JASA 84:881), so
+a run the model cannot follow pulls the coefficients less; ``residual_dof=None`` is the Gaussian fit. A
+prediction's band draws coefficient samples from the posterior in the fitted directions (Laplace; the others held at
+the prior mean, as in the fit, so that what they get wrong is counted once, in the discrepancy), simulates them, and
+adds a Student-t discrepancy draw with the kind's degrees of freedom (NU0 + residuals of that kind, at most the
+residuals' ``residual_dof``): the band holds
 parameter and model-form uncertainty, reported apart (``parameter_halfwidth``, ``discrepancy_std``;
 :func:`surrogate.calibration.index_prediction.predict_targets`).
 """
@@ -69,6 +73,14 @@ score 3.72 against 6.16 for :data:`FACILITY_STEERING`; first overshoots 0.39 aga
 against 0.133 Lpp)."""
 FACILITY_STEERING = {"heading_reference": "facility", "neutral_helm": False}
 """Issue 15's steering: each zig-zag about its facility's mean measured heading offset, no neutral helm."""
+RESIDUAL_DOF = 8.0
+"""Degrees of freedom of the fit's Student-t residuals (:func:`fit_indices`' ``residual_dof``; None: Gaussian, the
+earlier fit). A run the model cannot follow (HSVA's 10/5, whose second overshoot exceeds the 15/5's) then pulls the
+coefficients less, so the other runs are predicted better. Chosen among 1, 2, 4, 8, 16 and Gaussian by the held-out
+interval score of leave-one-run-out over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py ``@t<nu>``): 4.41 /
+4.41 / 5.08 at band seeds 1 / 2 / 3 against 4.63 / 5.00 / 5.22 Gaussian; second overshoots 0.69 against 0.74 deg,
+first 0.42 against 0.42, advance and tactical diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2,
+4) predict the second overshoots a little better still (0.64-0.67 deg) but widen the bands past 3x the error."""
 
 
 @dataclass
@@ -157,10 +169,11 @@ def _jacobian(ship, prior, L, z, basis, targets, procedures, step=FD_STEP, **ste
 
 
 def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, min_information: float = 1.0,
-                max_directions: int | None = None, passes: int = 2, max_iterations: int = 6,
+                max_directions: int | None = None, passes: int | None = None, max_iterations: int = 6,
                 use_procedure: bool = True, heading_reference: str = RUN_STEERING["heading_reference"],
                 neutral_helm: bool = RUN_STEERING["neutral_helm"], kind_weights: dict | None = None,
-                turn_neutral: bool = False, discrepancy_scaling: float = 0.0) -> IndexFit:
+                turn_neutral: bool = False, discrepancy_scaling: float = 0.0,
+                residual_dof: float | None = RESIDUAL_DOF) -> IndexFit:
     """Fit the coefficients of ``prior`` to the indices of ``targets`` (module docstring).
 
     Steering (:data:`RUN_STEERING`; issue 15's is :data:`FACILITY_STEERING`): ``heading_reference`` about what the
@@ -170,13 +183,23 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     discrepancy^2 of a kind (e.g. ``{"advance": 3, "tactical_diameter": 3}``); ``turn_neutral``, fit only directions
     that leave the 35 deg turns to both sides at U0 unchanged to first order (the turns keep the prior's prediction);
     ``discrepancy_scaling`` gamma, an observation's discrepancy is its kind's times (size / the kind's mean size)^gamma,
-    the size being the prior set's prediction (at least the published uncertainty)."""
+    the size being the prior set's prediction (at least the published uncertainty).
+
+    ``residual_dof``: the residuals' degrees of freedom, Student-t (:data:`RESIDUAL_DOF`, chosen by cross-validation)
+    or, with None, Gaussian (the earlier fit). ``passes``: how many times the weights and the discrepancy are
+    re-estimated and the fit repeated (default 3 with Student-t residuals, whose weights need the residuals of a
+    first pass; 2 with Gaussian ones)."""
+    if residual_dof is not None:
+        from mmg.io.plausibility import check_positive
+
+        residual_dof = check_positive("residual_dof", residual_dof, "degrees of freedom (None: Gaussian residuals)")
+    passes = (2 if residual_dof is None else 3) if passes is None else int(passes)
     if neutral_helm and "delta_0" in prior.names:
         raise ValueError("neutral_helm sets each run's delta_0 to the helm it held on its approach: it cannot be "
                          "fitted too (fit delta_0 with neutral_helm=False, or leave it out of the prior)")
     targets, steering = tuple(targets), {"heading_reference": heading_reference, "neutral_helm": neutral_helm}
     options = {"kind_weights": dict(kind_weights or {}), "turn_neutral": bool(turn_neutral),
-               "discrepancy_scaling": float(discrepancy_scaling)}
+               "discrepancy_scaling": float(discrepancy_scaling), "residual_dof": residual_dof}
     procedures = facility_procedures(targets) if use_procedure else None
     L = whitening(prior)
     p = len(prior.names)
@@ -190,16 +213,18 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     P = _turn_projector(ship, prior, L, notes) if turn_neutral else np.eye(p)
     slopes = partial(_jacobian, ship, prior, L, targets=targets, procedures=procedures, **steering)
     z, V = np.zeros(p), np.zeros((p, 0))
+    u = np.ones(len(kinds))
     for _ in range(passes):
-        w = factor / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
+        w = factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
         lam, V = _fitted_directions(J_full, w, min_information, max_directions, P)
         a, f, J = _warm_start(slopes, V, z, f0, J_full)
         a, f, J = _levenberg_marquardt(slopes, V, y, w, a, f, J, max_iterations)
         z = V @ a
         e = y - f
-        loo, dof = _update_discrepancy(disc, e, J, w, kinds, rel)
+        u = _student_weights(e, disc, kinds, rel, residual_dof)  # Student-t residuals: their weights, then scale
+        loo, dof = _update_discrepancy(disc, e, J, w, kinds, rel, u, residual_dof)
     # posterior in whitened coordinates: fitted directions from the data, the rest at the prior
-    w = factor / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
+    w = factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
     Ck = np.linalg.inv(J.T @ (w[:, None] * J) + np.eye(V.shape[1])) if V.shape[1] else np.zeros((0, 0))
     cov_z = V @ Ck @ V.T + (np.eye(p) - V @ V.T)
     mean = prior.mean + L @ z
@@ -309,10 +334,21 @@ def _levenberg_marquardt(slopes, V, y, w, a, f, J, max_iterations):
     return a, f, J
 
 
-def _update_discrepancy(disc: dict, e, J, w, kinds, rel) -> tuple[np.ndarray, dict]:
+def _student_weights(e, disc: dict, kinds, rel, nu: float | None) -> np.ndarray:
+    """Each residual's weight when the residuals are Student-t with ``nu`` degrees of freedom and scale the kind's
+    discrepancy: (nu + 1) / (nu + t^2), t the residual in units of that scale (the E step of the t distribution as a
+    scale mixture of normals; Lange, Little & Taylor 1989). All 1 with ``nu`` None: Gaussian residuals."""
+    if nu is None:
+        return np.ones(len(kinds))
+    t = e / rel / np.array([disc[k] for k in kinds])
+    return (nu + 1.0) / (nu + t ** 2)
+
+
+def _update_discrepancy(disc: dict, e, J, w, kinds, rel, u, nu: float | None) -> tuple[np.ndarray, dict]:
     """Re-estimate ``disc`` (in place) from the residuals ``e`` at the optimum, each in units of its relative size
-    ``rel`` (1 without the discrepancy scaling); returns the leave-one-out residuals of the linearised,
-    regularised fit, e_i / (1 - h_ii), and the degrees of freedom per kind."""
+    ``rel`` (1 without the discrepancy scaling) and weighted by ``u`` (:func:`_student_weights`); returns the
+    leave-one-out residuals of the linearised, regularised fit, e_i / (1 - h_ii), and the degrees of freedom per kind
+    (with Student-t residuals of ``nu`` degrees of freedom, at most ``nu``: the band's draw has the residuals' tails)."""
     keep = J.shape[1]
     Hk = J.T @ (w[:, None] * J) + np.eye(keep)
     h = np.einsum("ij,jk,ik->i", J, np.linalg.inv(Hk), J) * w if keep else np.zeros_like(e)
@@ -325,7 +361,7 @@ def _update_discrepancy(disc: dict, e, J, w, kinds, rel) -> tuple[np.ndarray, di
         # prediction adds from the posterior)
         sel = np.array([kk == k for kk in kinds])
         n_k = float(np.sum(leverage[sel]))
-        disc[k] = math.sqrt((NU0 * PUBLISHED_UNCERTAINTY[k] ** 2 + float(np.sum((e[sel] / rel[sel]) ** 2)))
+        disc[k] = math.sqrt((NU0 * PUBLISHED_UNCERTAINTY[k] ** 2 + float(np.sum(u[sel] * (e[sel] / rel[sel]) ** 2)))
                             / (NU0 + n_k))
-        dof[k] = NU0 + n_k
+        dof[k] = NU0 + n_k if nu is None else min(NU0 + n_k, nu)
     return loo, dof

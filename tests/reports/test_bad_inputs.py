@@ -293,6 +293,9 @@ CLI_CASES = [
     (("calibrate", "--fit", "tc_35", "--asymmetry", "delta_0"), "--no-neutral-helm"),
     (("calibrate", "--method", "replay", "--fit", "tc_35", "--heading-reference", "course"), "--heading-reference"),
     (("calibrate", "--method", "replay", "--fit", "tc_35", "--turns", "calibrated"), "--turns"),
+    (("calibrate", "--fit", "tc_35", "--residual-dof", "0"), "--residual-dof"),
+    (("calibrate", "--fit", "tc_35", "--residual-dof", "many"), "--residual-dof"),
+    (("calibrate", "--method", "replay", "--fit", "tc_35", "--residual-dof", "8"), "--residual-dof"),
 ]
 
 

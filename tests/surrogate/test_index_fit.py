@@ -308,3 +308,37 @@ def test_own_facility_steering_takes_the_predicted_facility_s_other_zigzags(l7, 
     assert [r["predicted"] for r in alone if r["run"] == b[0].name] == [r["predicted"] for r in single]
     with pytest.raises(ValueError, match="steering must be one of fitted, own-facility"):
         facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", steering="own")
+
+
+def test_student_t_residuals_let_a_run_the_model_cannot_follow_pull_less(l7, synthetic):
+    """One trial's second overshoot put 6 deg off (six times the published uncertainty: a run no coefficient set
+    follows). The Gaussian fit's second-overshoot discrepancy swells with it, so every second overshoot weighs less and
+    the clean trials, which the true ship made, are fitted worse; Student-t residuals give the bad one a small weight,
+    keep the discrepancy near the clean fit's and fit the clean trials about as the clean fit does."""
+    import dataclasses
+
+    _, prior, targets = synthetic
+    bad = targets[2]
+    corrupted = [dataclasses.replace(bad, measured=(bad.measured[0], bad.measured[1] + 6.0))] + [
+        t for t in targets if t is not bad]
+    clean = fit_indices(l7, [bad] + corrupted[1:], prior, residual_dof=None)  # the same trials, uncorrupted
+    gaussian = fit_indices(l7, corrupted, prior, residual_dof=None)
+    student = fit_indices(l7, corrupted, prior, residual_dof=2.0)
+    assert gaussian.options["residual_dof"] is None and student.options["residual_dof"] == 2.0
+
+    def clean_error(fit):  # mean |residual| of the five clean zig-zags' overshoots (the first target is the bad one)
+        return np.mean(np.abs(fit.residuals[2:12]))
+
+    assert clean_error(gaussian) > 1.5 * clean_error(clean)  # 0.22 against 0.11 deg
+    assert clean_error(student) < 1.25 * clean_error(clean)  # 0.12
+    assert student.discrepancy["os2"] < 0.5 * gaussian.discrepancy["os2"]  # 0.79 against 2.16 deg (clean 0.56)
+    assert student.residuals[1] == pytest.approx(6.0, abs=0.5)  # the bad residual stays whole
+    # the band's draw has the residuals' tails: at most nu degrees of freedom
+    assert student.dof["os2"] == 2.0 and gaussian.dof["os2"] > 2.0
+
+
+def test_residual_dof_must_be_a_positive_number(l7, synthetic):
+    _, prior, targets = synthetic
+    for bad in (0.0, -2.0, float("nan"), "eight"):
+        with pytest.raises(ValueError, match="residual_dof must be a positive number"):
+            fit_indices(l7, targets[:2], prior, residual_dof=bad)
