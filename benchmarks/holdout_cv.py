@@ -67,14 +67,17 @@ from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_tar
 from surrogate.calibration.index_targets import INDEX_KINDS
 
 TURN_KINDS = ("advance", "tactical_diameter")
-CALIBRATE_DEFAULT = f"calibrated-hmri-x2@course@helm@per-kind@t{RESIDUAL_DOF:g}"
-"""The variant ``mmguq calibrate`` runs with its defaults (prior scale 2, :data:`RUN_STEERING`, the per-kind turns of
+CALIBRATE_DEFAULT = f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t{RESIDUAL_DOF:g}"
+"""The variant ``mmguq calibrate`` runs with its defaults (its prior scale, :data:`RUN_STEERING`, the per-kind turns of
 :data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`, Student-t residuals of
 :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF` degrees of freedom)."""
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
                     "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm",
-                    "calibrated-hmri-x2@course@helm@per-kind", CALIBRATE_DEFAULT)
+                    "calibrated-hmri-x2@course@helm@per-kind", "calibrated-hmri-x2@course@helm@per-kind@t8",
+                    CALIBRATE_DEFAULT)
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
+CANDIDATE_SCALE = 2.0
+"""The prior scale of issue 21's candidates (the default then), whose variants every run builds."""
 TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
         "per-kind": {"turns": "turn-neutral"}}
 NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof"}
@@ -226,7 +229,7 @@ def calibrated_variants(ship, hmri, args) -> dict:
     if args.only is None and args.quick:
         return tagged(variants, ())
     wanted = [n for n in args.only.split(",") if n] if args.only is not None else list(variants) + list(FINAL_CANDIDATES)
-    variants.update(extended_variants(ship, hmri, scales=sorted({DEFAULT_PRIOR_SCALE, *scales})))
+    variants.update(extended_variants(ship, hmri, scales=sorted({CANDIDATE_SCALE, DEFAULT_PRIOR_SCALE, *scales})))
     variants = tagged(variants, wanted)
     unknown = [n for n in wanted if n not in variants]
     if unknown:
@@ -277,7 +280,7 @@ def main(argv=None) -> int:
     n_samples = 40 if args.quick else args.samples
     hmri = captive_prior("hmri", ship).extended(FITTED).subset(FITTED)
     if args.facility_only:
-        report = facility_holdout(ship, targets, hmri.scaled(DEFAULT_PRIOR_SCALE), n_samples, args.seed)
+        report = facility_holdout(ship, targets, hmri.scaled(CANDIDATE_SCALE), n_samples, args.seed)  # issue 15's
         print(json.dumps(report, indent=1, default=float))
         return 0
 

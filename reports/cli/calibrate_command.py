@@ -142,7 +142,7 @@ def add_calibrate_parser(sub) -> None:
                      help="indices: the captive prior, hmri (least squares on the HMRI tests), virtual, or a "
                           "coefficient file with a [covariance] (default: hmri)")
     cal.add_argument("--prior-scale", type=float, default=None,
-                     help="indices: factor on the prior's standard deviations (default: the cross-validated 2)")
+                     help="indices: factor on the prior's standard deviations (default: the cross-validated 2.5)")
     cal.add_argument("--heading-reference", choices=("course", "facility"), default=None,
                      help="indices: about what each zig-zag's +-b checks are made: course (default), the run's own "
                           "approach course, as both tanks steer; facility, the facility's mean measured heading "

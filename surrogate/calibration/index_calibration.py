@@ -28,25 +28,29 @@ from surrogate.calibration.index_fit import FITTED, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import predict_targets
 from surrogate.calibration.index_targets import target_of
 
-DEFAULT_PRIOR_SCALE = 2.0
-"""The captive prior's standard deviations are multiplied by this before the fit: chosen among 1, 2, 3
-and 10 by the held-out interval score of leave-one-run-out cross-validation over the 13 MARIN and
-HSVA runs (benchmarks/holdout_cv.py: 6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1): the HMRI
-least-squares covariance holds the regressions' noise only, not how far a free-running model is
-from the captive one."""
+DEFAULT_PRIOR_SCALE = 2.5
+"""The captive prior's standard deviations are multiplied by this before the fit: the HMRI least-squares covariance
+holds the regressions' noise only, not how far a free-running model is from the captive one. Chosen by the held-out
+interval score of leave-one-run-out cross-validation over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py), mean
+of band seeds 1 / 2 / 3, with calibrate's other defaults (each run's course and approach helm, per-kind turns):
+3.87 at 2.5 with Student-t residuals (:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 4.12 at 3, 4.63 at 2;
+Gaussian residuals 4.09 at 3, 4.48 at 2.5, 4.95 at 2. At 2.5 the held-out overshoots are 0.39 / 0.61 deg off (0.42 /
+0.69 at 2, 0.38 / 0.49 at 3), their bands' median half-width 3.1-3.3x that (2.9-3.1 at 2, 3.4-3.9 at 3). Issue 15
+chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1)."""
 
 
 DEFAULT_TURNS = "turn-neutral"
 """How calibrate predicts turning circles (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`): from the
 turn-neutral fit of the same runs. Chosen by leave-one-run-out over the 13 MARIN and HSVA runs
-(benchmarks/holdout_cv.py ``@per-kind`` against the calibrated set itself): advance and tactical diameter MAE 0.059 /
-0.088 Lpp against 0.105 / 0.271 (the captive prior's 0.126 / 0.133), the overshoots, coverage and band ratio
-unchanged, interval score 4.63 / 5.00 / 5.22 against 4.67 / 5.07 / 5.29 at band seeds 1 / 2 / 3. With one turn per
+(benchmarks/holdout_cv.py ``@per-kind`` against the calibrated set itself): with calibrate's other defaults,
+advance and tactical diameter MAE 0.030 / 0.097 Lpp against 0.102 / 0.261 (the captive prior's 0.126 / 0.133), the
+overshoots unchanged, interval score 3.70 against 3.83 at band seed 1; at prior scale 2 with Gaussian residuals
+0.059 / 0.088 against 0.105 / 0.271, 4.63 / 5.00 / 5.22 against 4.67 / 5.07 / 5.29 at band seeds 1 / 2 / 3. With one turn per
 side, the held-out turn is predicted from the other side's, which the fitted asymmetry gets the wrong way round; the
 zig-zags' information on the turns does not transfer, so the turns keep the captive prior's."""
 TURN_RULE = ("turning circles take the turn-neutral fit of the same runs (only the coefficient directions that leave "
              "the 35 deg turns unchanged fitted): leave-one-run-out over the MARIN and HSVA runs predicts the turns "
-             "better so (advance and TD MAE 0.059 / 0.088 Lpp against 0.105 / 0.271 from the main set)")
+             "better so (advance and TD MAE 0.030 / 0.097 Lpp against 0.102 / 0.261 from the main set)")
 """What ``[manoeuvre_sets.turning]`` says of itself."""
 
 BAND_FLOOR = 1e-6

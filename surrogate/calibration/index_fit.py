@@ -77,10 +77,12 @@ RESIDUAL_DOF = 8.0
 """Degrees of freedom of the fit's Student-t residuals (:func:`fit_indices`' ``residual_dof``; None: Gaussian, the
 earlier fit). A run the model cannot follow (HSVA's 10/5, whose second overshoot exceeds the 15/5's) then pulls the
 coefficients less, so the other runs are predicted better. Chosen among 1, 2, 4, 8, 16 and Gaussian by the held-out
-interval score of leave-one-run-out over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py ``@t<nu>``): 4.41 /
-4.41 / 5.08 at band seeds 1 / 2 / 3 against 4.63 / 5.00 / 5.22 Gaussian; second overshoots 0.69 against 0.74 deg,
-first 0.42 against 0.42, advance and tactical diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2,
-4) predict the second overshoots a little better still (0.64-0.67 deg) but widen the bands past 3x the error."""
+interval score of leave-one-run-out over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py ``@t<nu>``), at the
+prior scale 2 of the time: 4.41 / 4.41 / 5.08 at band seeds 1 / 2 / 3 against 4.63 / 5.00 / 5.22 Gaussian (16: 4.46,
+4: 4.71, 2: 5.46 at seed 1); second overshoots 0.69 against 0.74 deg, first 0.42 against 0.42, advance and tactical
+diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2, 4) predict the second overshoots a little
+better still (0.64-0.68 deg) but widen the bands. At calibrate's prior scale 2.5, 3.70 / 3.97 / 3.94 against 4.08 /
+4.61 / 4.76 Gaussian, second overshoots 0.61 against 0.70 deg."""
 
 
 @dataclass
