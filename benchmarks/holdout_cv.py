@@ -42,7 +42,10 @@ HSVA's nine zig-zags and predicts MARIN's four runs for each variant, every inde
 stated discrepancy of an index kind no fitted run measured (``--unmeasured``,
 :func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`), MARIN's zig-zags steered with HSVA's reversal
 delay or (``--transfer-steering own-facility``) each with MARIN's measured on its other zig-zag
-(:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`).
+(:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`). ``--nested NAME,...`` runs only a nested
+leave-one-run-out (:func:`~surrogate.calibration.held_out.nested_leave_one_out`): each fold chooses among the named
+variants by the interval score of leave-one-run-out over its other 12 runs, so the summary is what choosing a variant
+on these runs would give on a run it never saw.
 """
 
 from __future__ import annotations
@@ -60,7 +63,9 @@ from mmg.io.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir
 from mmg.io.marin import MARIN_SCALE, read_marin
 from mmg.io.runs import read_run
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
-from surrogate.calibration.held_out import TRANSFER_STEERING, facility_transfer, leave_one_out, summarise
+from surrogate.calibration.held_out import (
+    TRANSFER_STEERING, facility_transfer, leave_one_out, nested_leave_one_out, summarise,
+)
 from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE
 from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RESIDUAL_DOF, RUN_STEERING, fit_indices
 from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_targets
@@ -270,6 +275,9 @@ def main(argv=None) -> int:
     parser.add_argument("--transfer-steering", default="fitted", choices=TRANSFER_STEERING,
                         help="the transfer's MARIN zig-zags steered with HSVA's reversal delay (fitted, the default) "
                              "or each with MARIN's measured on its other zig-zag (own-facility)")
+    parser.add_argument("--nested", default=None,
+                        help="only a nested leave-one-run-out: in each fold the variant (names as --only) with the "
+                             "lowest interval score of leave-one-run-out over the other runs predicts the held-out one")
     args = parser.parse_args(argv)
     if not mmg.marin_run_path("tc_35").is_file():
         print(f"measured free-running data not found under {data_dir()} (set MMGUQ_DATA)", file=sys.stderr)
@@ -282,6 +290,9 @@ def main(argv=None) -> int:
     if args.facility_only:
         report = facility_holdout(ship, targets, hmri.scaled(CANDIDATE_SCALE), n_samples, args.seed)  # issue 15's
         print(json.dumps(report, indent=1, default=float))
+        return 0
+    if args.nested is not None:
+        print(json.dumps(nested_report(ship, targets, hmri, args, n_samples, started), indent=1, default=float))
         return 0
 
     def log(msg):
@@ -311,6 +322,21 @@ def main(argv=None) -> int:
     report = summary_report(targets, results, rows_all, transfer, args, n_samples, started)
     print(json.dumps(report, indent=1, default=float) if args.json else table(results, report))
     return 0
+
+
+def nested_report(ship, targets, hmri, args, n_samples: int, started: float) -> dict:
+    """``--nested``: the held-out rows of :func:`~surrogate.calibration.held_out.nested_leave_one_out` over the named
+    variants, their summary and each fold's choice (the variant's own leave-one-out is ``--only NAME``)."""
+    candidates = calibrated_variants(ship, hmri, argparse.Namespace(**{**vars(args), "only": args.nested}))
+
+    def progress(done, total):
+        print(f"[{time.perf_counter() - started:7.1f} s] nested: {done} / {total} runs", file=sys.stderr, flush=True)
+
+    rows, choices = nested_leave_one_out(ship, targets, candidates, n_samples=n_samples, seed=args.seed,
+                                         progress=progress)
+    return {"benchmark": "holdout_cv --nested", "candidates": list(candidates), "seed": args.seed,
+            "n_samples": n_samples, "summary": summarise(rows), "choices": choices, "rows": rows,
+            "wall_s": time.perf_counter() - started}
 
 
 def summary_report(targets, results, rows_all, transfer, args, n_samples, started) -> dict:

@@ -60,6 +60,13 @@ def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: 
     return pairs
 
 
+def held_out_rows(ship: Ship, fitted: Sequence[Target], held: Target, prior: CaptivePrior, *, n_samples: int = 200,
+                  seed: int = 1, turns: str = "calibrated", **fit_options) -> list[dict]:
+    """``held`` predicted by a fit to ``fitted`` (:func:`predict_targets`'s rows; ``turns``: :data:`TURN_TREATMENTS`)."""
+    return [r for fit, predicted in _fits(ship, fitted, prior, [held], turns, fit_options)
+            for r in predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed).rows]
+
+
 def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, n_samples: int = 200,
                   seed: int = 1, progress=None, turns: str = "calibrated", **fit_options) -> list[dict]:
     """Each run predicted by a fit to all the others (its facility's procedure and the discrepancy
@@ -68,12 +75,36 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
     targets = tuple(targets)
     rows = []
     for i, held in enumerate(targets):
-        rest = targets[:i] + targets[i + 1:]
-        for fit, predicted in _fits(ship, rest, prior, [held], turns, fit_options):
-            rows += predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed).rows
+        rows += held_out_rows(ship, targets[:i] + targets[i + 1:], held, prior, n_samples=n_samples, seed=seed,
+                              turns=turns, **fit_options)
         if progress is not None:
             progress(i + 1, len(targets))
     return rows
+
+
+def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict, *, n_samples: int = 200,
+                         seed: int = 1, progress=None) -> tuple[list[dict], dict]:
+    """Leave-one-run-out with the choice among ``candidates`` (``{name: options}``, each :func:`leave_one_out`'s
+    keyword arguments, ``prior`` included) made inside each fold: the candidate with the lowest mean interval score
+    of leave-one-run-out over the other runs (the first in ``candidates``' order on a tie) predicts the held-out run.
+    Returns the held-out rows and, per run, the candidate chosen and every candidate's inner score. How far these
+    rows' scores are from the chosen candidate's plain leave-one-out is how optimistic choosing on the same runs
+    was."""
+    if not candidates:
+        raise ValueError("nested leave-one-out needs at least one candidate")
+    targets = tuple(targets)
+    rows, choices = [], {}
+    for i, held in enumerate(targets):
+        rest = targets[:i] + targets[i + 1:]
+        inner = {name: summarise(leave_one_out(ship, rest, n_samples=n_samples, seed=seed, **options))
+                 ["interval_score"] for name, options in candidates.items()}
+        best = min(inner, key=inner.get)  # dicts keep their order: the first of equal scores
+        choices[held.name] = {"chosen": best, "inner_interval_score": inner}
+        rows += [{**r, "chosen": best} for r in held_out_rows(ship, rest, held, n_samples=n_samples, seed=seed,
+                                                                 **candidates[best])]
+        if progress is not None:
+            progress(i + 1, len(targets))
+    return rows, choices
 
 
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",

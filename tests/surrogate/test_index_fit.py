@@ -342,3 +342,20 @@ def test_residual_dof_must_be_a_positive_number(l7, synthetic):
     for bad in (0.0, -2.0, float("nan"), "eight"):
         with pytest.raises(ValueError, match="residual_dof must be a positive number"):
             fit_indices(l7, targets[:2], prior, residual_dof=bad)
+
+
+def test_nested_leave_one_out_with_one_candidate_is_leave_one_out(l7, synthetic):
+    """With a single candidate there is nothing to choose: the nested rows are leave-one-out's, bit for bit, each
+    naming the candidate; every fold's inner score is that candidate's leave-one-out over the fold's other runs."""
+    from surrogate.calibration.held_out import nested_leave_one_out
+
+    _, prior, targets = synthetic
+    options = dict(prior=prior, passes=1, residual_dof=None)
+    rows, choices = nested_leave_one_out(l7, targets[:3], {"only": options}, n_samples=20, seed=2)
+    plain = leave_one_out(l7, targets[:3], n_samples=20, seed=2, **options)
+    assert [{k: v for k, v in r.items() if k != "chosen"} for r in rows] == plain
+    assert {r["chosen"] for r in rows} == {"only"} and list(choices) == [t.name for t in targets[:3]]
+    inner = summarise(leave_one_out(l7, targets[1:3], n_samples=20, seed=2, **options))["interval_score"]
+    assert choices[targets[0].name]["inner_interval_score"] == {"only": inner}
+    with pytest.raises(ValueError, match="at least one candidate"):
+        nested_leave_one_out(l7, targets[:3], {})
