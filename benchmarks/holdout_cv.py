@@ -91,11 +91,15 @@ GAUSSIAN = {**FACILITY_STEERING, "residual_dof": None}
 """What an untagged variant fits with: issue 15's steering and Gaussian residuals (the fit before the tags)."""
 
 
-def _number(text: str) -> float | None:
-    try:
-        return float(text)
-    except ValueError:
-        return None
+def _number_tag(tag: str) -> dict | None:
+    """``{option: value}`` of a tag with a number (:data:`NUMBER_TAGS`), None for any other tag."""
+    for prefix, option in NUMBER_TAGS.items():
+        if tag.startswith(prefix):
+            try:
+                return {option: float(tag[len(prefix):])}
+            except ValueError:
+                pass
+    return None
 
 
 def measured_targets(ship):
@@ -195,13 +199,11 @@ def tagged(variants: dict, names) -> dict:
     out = {n: {**GAUSSIAN, **options} for n, options in variants.items()}
     for name in names:
         stem, *tags = name.split("@")
-        numbers = {t: number for t in tags for prefix, key in NUMBER_TAGS.items()
-                   if t.startswith(prefix) and (number := _number(t[len(prefix):])) is not None}
-        if stem in variants and tags and set(tags) - set(numbers) <= set(TAGS):
+        numbers = {t: _number_tag(t) for t in tags if t not in TAGS}
+        if stem in variants and tags and None not in numbers.values():
             options = dict(out[stem])
             for t in dict.fromkeys(tags):  # in the name's order, not a set's
-                options.update(TAGS[t] if t in TAGS else
-                               {key: numbers[t] for prefix, key in NUMBER_TAGS.items() if t.startswith(prefix)})
+                options.update(TAGS[t] if t in TAGS else numbers[t])
             out[name] = options
     return out
 
