@@ -29,7 +29,8 @@ about its own approach course; ``NAME@helm``, each run's rudder neutral angle th
 two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@turn-neutral``,
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
-are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@per-kind``, the zig-zags
+are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
+discrepancy prior's standard deviation f times the published uncertainty; ``NAME@per-kind``, the zig-zags
 from the calibrated set and the turns from a turn-neutral fit of the same runs
 (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm`` and ``@t8``, calibrate's default,
 :data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
@@ -85,8 +86,9 @@ CANDIDATE_SCALE = 2.0
 """The prior scale of issue 21's candidates (the default then), whose variants every run builds."""
 TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
         "per-kind": {"turns": "turn-neutral"}}
-NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof"}
-"""Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals."""
+NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof", "dprior": "discrepancy_prior_scale"}
+"""Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals,
+``@dprior<f>`` a factor on the discrepancy prior's standard deviation (the published uncertainty)."""
 GAUSSIAN = {**FACILITY_STEERING, "residual_dof": None}
 """What an untagged variant fits with: issue 15's steering and Gaussian residuals (the fit before the tags)."""
 

@@ -175,7 +175,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
                 use_procedure: bool = True, heading_reference: str = RUN_STEERING["heading_reference"],
                 neutral_helm: bool = RUN_STEERING["neutral_helm"], kind_weights: dict | None = None,
                 turn_neutral: bool = False, discrepancy_scaling: float = 0.0,
-                residual_dof: float | None = RESIDUAL_DOF) -> IndexFit:
+                residual_dof: float | None = RESIDUAL_DOF, discrepancy_prior_scale: float = 1.0) -> IndexFit:
     """Fit the coefficients of ``prior`` to the indices of ``targets`` (module docstring).
 
     Steering (:data:`RUN_STEERING`; issue 15's is :data:`FACILITY_STEERING`): ``heading_reference`` about what the
@@ -190,10 +190,13 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     ``residual_dof``: the residuals' degrees of freedom, Student-t (:data:`RESIDUAL_DOF`, chosen by cross-validation)
     or, with None, Gaussian (the earlier fit). ``passes``: how many times the weights and the discrepancy are
     re-estimated and the fit repeated (default 3 with Student-t residuals, whose weights need the residuals of a
-    first pass; 2 with Gaussian ones)."""
-    if residual_dof is not None:
-        from mmg.io.plausibility import check_positive
+    first pass; 2 with Gaussian ones). ``discrepancy_prior_scale``: a factor on the discrepancy prior's standard
+    deviation, the published uncertainty (0.5 reads the published +-1 deg and +-0.1 Lpp as expanded uncertainties at
+    95 %; for trying, not cross-validated into the default)."""
+    from mmg.io.plausibility import check_positive
 
+    discrepancy_prior_scale = check_positive("discrepancy_prior_scale", discrepancy_prior_scale, "")
+    if residual_dof is not None:
         residual_dof = check_positive("residual_dof", residual_dof, "degrees of freedom (None: Gaussian residuals)")
     passes = (2 if residual_dof is None else 3) if passes is None else int(passes)
     if neutral_helm and "delta_0" in prior.names:
@@ -201,13 +204,15 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
                          "fitted too (fit delta_0 with neutral_helm=False, or leave it out of the prior)")
     targets, steering = tuple(targets), {"heading_reference": heading_reference, "neutral_helm": neutral_helm}
     options = {"kind_weights": dict(kind_weights or {}), "turn_neutral": bool(turn_neutral),
-               "discrepancy_scaling": float(discrepancy_scaling), "residual_dof": residual_dof}
+               "discrepancy_scaling": float(discrepancy_scaling), "residual_dof": residual_dof,
+               "discrepancy_prior_scale": discrepancy_prior_scale}
     procedures = facility_procedures(targets) if use_procedure else None
     L = whitening(prior)
     p = len(prior.names)
     targets, y, f0, J_full, left_out, notes = _prior_slopes(ship, prior, L, targets, procedures, steering)
     kinds = observation_kinds(targets)
-    disc = {k: PUBLISHED_UNCERTAINTY[k] for k in dict.fromkeys(kinds)}
+    disc_prior = {k: discrepancy_prior_scale * PUBLISHED_UNCERTAINTY[k] for k in dict.fromkeys(kinds)}
+    disc = dict(disc_prior)
     sizes = index_sizes(f0, kinds)
     size_ref = {k: float(np.mean(sizes[[kk == k for kk in kinds]])) for k in dict.fromkeys(kinds)}
     rel = np.array([(sizes[i] / size_ref[k]) ** float(discrepancy_scaling) for i, k in enumerate(kinds)])
@@ -224,7 +229,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
         z = V @ a
         e = y - f
         u = _student_weights(e, disc, kinds, rel, residual_dof)  # Student-t residuals: their weights, then scale
-        loo, dof = _update_discrepancy(disc, e, J, w, kinds, rel, u, residual_dof)
+        loo, dof = _update_discrepancy(disc, e, J, w, kinds, rel, u, residual_dof, disc_prior)
     # posterior in whitened coordinates: fitted directions from the data, the rest at the prior
     w = factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
     Ck = np.linalg.inv(J.T @ (w[:, None] * J) + np.eye(V.shape[1])) if V.shape[1] else np.zeros((0, 0))
@@ -346,9 +351,10 @@ def _student_weights(e, disc: dict, kinds, rel, nu: float | None) -> np.ndarray:
     return (nu + 1.0) / (nu + t ** 2)
 
 
-def _update_discrepancy(disc: dict, e, J, w, kinds, rel, u, nu: float | None) -> tuple[np.ndarray, dict]:
+def _update_discrepancy(disc: dict, e, J, w, kinds, rel, u, nu: float | None, prior: dict) -> tuple[np.ndarray, dict]:
     """Re-estimate ``disc`` (in place) from the residuals ``e`` at the optimum, each in units of its relative size
-    ``rel`` (1 without the discrepancy scaling) and weighted by ``u`` (:func:`_student_weights`); returns the
+    ``rel`` (1 without the discrepancy scaling) and weighted by ``u`` (:func:`_student_weights`), with ``NU0``
+    pseudo-observations at ``prior`` (each kind's prior standard deviation); returns the
     leave-one-out residuals of the linearised, regularised fit, e_i / (1 - h_ii), and the degrees of freedom per kind
     (with Student-t residuals of ``nu`` degrees of freedom, at most ``nu``: the band's draw has the residuals' tails)."""
     keep = J.shape[1]
@@ -363,7 +369,7 @@ def _update_discrepancy(disc: dict, e, J, w, kinds, rel, u, nu: float | None) ->
         # prediction adds from the posterior)
         sel = np.array([kk == k for kk in kinds])
         n_k = float(np.sum(leverage[sel]))
-        disc[k] = math.sqrt((NU0 * PUBLISHED_UNCERTAINTY[k] ** 2 + float(np.sum(u[sel] * (e[sel] / rel[sel]) ** 2)))
+        disc[k] = math.sqrt((NU0 * prior[k] ** 2 + float(np.sum(u[sel] * (e[sel] / rel[sel]) ** 2)))
                             / (NU0 + n_k))
         dof[k] = NU0 + n_k if nu is None else min(NU0 + n_k, nu)
     return loo, dof

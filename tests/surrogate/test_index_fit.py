@@ -172,10 +172,11 @@ def test_a_turn_predicted_from_zigzags_alone_says_where_its_discrepancy_comes_fr
 
 
 def test_neutral_options_leave_the_fit_as_it_is(l7, synthetic):
-    """Kind weights of 1, no discrepancy scaling: the same fit to the last bit."""
+    """Kind weights of 1, no discrepancy scaling, the discrepancy prior as published: the same fit to the last bit."""
     _, prior, targets = synthetic
     a = fit_indices(l7, targets[:4], prior, passes=1)
-    b = fit_indices(l7, targets[:4], prior, passes=1, kind_weights={"os1": 1.0, "os2": 1.0}, discrepancy_scaling=0.0)
+    b = fit_indices(l7, targets[:4], prior, passes=1, kind_weights={"os1": 1.0, "os2": 1.0}, discrepancy_scaling=0.0,
+                    discrepancy_prior_scale=1.0)
     np.testing.assert_array_equal(a.mean, b.mean)
     assert a.discrepancy == b.discrepancy
 
@@ -337,11 +338,12 @@ def test_student_t_residuals_let_a_run_the_model_cannot_follow_pull_less(l7, syn
     assert student.dof["os2"] == 2.0 and gaussian.dof["os2"] > 2.0
 
 
-def test_residual_dof_must_be_a_positive_number(l7, synthetic):
+def test_residual_dof_and_the_discrepancy_prior_scale_must_be_positive_numbers(l7, synthetic):
     _, prior, targets = synthetic
-    for bad in (0.0, -2.0, float("nan"), "eight"):
-        with pytest.raises(ValueError, match="residual_dof must be a positive number"):
-            fit_indices(l7, targets[:2], prior, residual_dof=bad)
+    for option in ("residual_dof", "discrepancy_prior_scale"):
+        for bad in (0.0, -2.0, float("nan"), "eight"):
+            with pytest.raises(ValueError, match=f"{option} must be a positive number"):
+                fit_indices(l7, targets[:2], prior, **{option: bad})
 
 
 def test_nested_leave_one_out_with_one_candidate_is_leave_one_out(l7, synthetic):
