@@ -70,15 +70,11 @@ def _calibrate_indices(args) -> int:
 
 def _residual_dof(text: str) -> float | None:
     """``--residual-dof``: a positive number of degrees of freedom, or ``gaussian`` (None)."""
+    from mmg.io.plausibility import check_positive
+
     if text.strip().lower() == "gaussian":
         return None
-    try:
-        nu = float(text)
-    except ValueError:
-        nu = float("nan")
-    if not (nu > 0 and nu != float("inf")):
-        raise UsageError(f"--residual-dof takes a positive number of degrees of freedom or gaussian, got {text!r}")
-    return nu
+    return check_positive("--residual-dof", text, "degrees of freedom (or gaussian)")
 
 
 def _asymmetry_terms(text: str | None) -> tuple[str, ...]:

@@ -50,6 +50,7 @@ from typing import Sequence
 import numpy as np
 
 from mmg.coefficients import Coefficients
+from mmg.io.plausibility import check_positive
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, whitening
 from surrogate.calibration.index_targets import (
@@ -193,8 +194,6 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     first pass; 2 with Gaussian ones). ``discrepancy_prior_scale``: a factor on the discrepancy prior's standard
     deviation, the published uncertainty (0.5 reads the published +-1 deg and +-0.1 Lpp as expanded uncertainties at
     95 %; for trying, not cross-validated into the default)."""
-    from mmg.io.plausibility import check_positive
-
     discrepancy_prior_scale = check_positive("discrepancy_prior_scale", discrepancy_prior_scale, "")
     if residual_dof is not None:
         residual_dof = check_positive("residual_dof", residual_dof, "degrees of freedom (None: Gaussian residuals)")
@@ -221,8 +220,12 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     slopes = partial(_jacobian, ship, prior, L, targets=targets, procedures=procedures, **steering)
     z, V = np.zeros(p), np.zeros((p, 0))
     u = np.ones(len(kinds))
+
+    def weights():  # the residuals' weights: kind factor and Student-t weight over the discrepancy's variance
+        return factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
+
     for _ in range(passes):
-        w = factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
+        w = weights()
         lam, V = _fitted_directions(J_full, w, min_information, max_directions, P)
         a, f, J = _warm_start(slopes, V, z, f0, J_full)
         a, f, J = _levenberg_marquardt(slopes, V, y, w, a, f, J, max_iterations)
@@ -231,7 +234,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
         u = _student_weights(e, disc, kinds, rel, residual_dof)  # Student-t residuals: their weights, then scale
         loo, dof = _update_discrepancy(disc, e, J, w, kinds, rel, u, residual_dof, disc_prior)
     # posterior in whitened coordinates: fitted directions from the data, the rest at the prior
-    w = factor * u / np.array([disc[k] ** 2 for k in kinds]) / rel ** 2
+    w = weights()
     Ck = np.linalg.inv(J.T @ (w[:, None] * J) + np.eye(V.shape[1])) if V.shape[1] else np.zeros((0, 0))
     cov_z = V @ Ck @ V.T + (np.eye(p) - V @ V.T)
     mean = prior.mean + L @ z
