@@ -30,7 +30,8 @@ two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrat
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
 are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
-discrepancy prior's standard deviation f times the published uncertainty; ``NAME@per-kind``, the zig-zags
+discrepancy prior's standard deviation f times the published uncertainty; ``NAME@plausible``, the prior truncated to the
+merchant-hull plausibility ranges (:func:`~surrogate.calibration.captive_prior.plausible_prior`); ``NAME@per-kind``, the zig-zags
 from the calibrated set and the turns from a turn-neutral fit of the same runs
 (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm`` and ``@t8``, calibrate's default,
 :data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
@@ -63,7 +64,7 @@ import mmg
 from mmg.io.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir
 from mmg.io.marin import MARIN_SCALE, read_marin
 from mmg.io.runs import read_run
-from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
+from surrogate.calibration.captive_prior import CaptivePrior, captive_prior, plausible_prior
 from surrogate.calibration.held_out import (
     TRANSFER_STEERING, facility_transfer, leave_one_out, nested_leave_one_out, summarise,
 )
@@ -89,6 +90,9 @@ TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True
 NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof", "dprior": "discrepancy_prior_scale"}
 """Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals,
 ``@dprior<f>`` a factor on the discrepancy prior's standard deviation (the published uncertainty)."""
+PRIOR_TAGS = {"plausible": plausible_prior}
+"""Tags that change the prior: ``@plausible`` truncates it to the merchant-hull plausibility ranges (after the
+scale)."""
 GAUSSIAN = {**FACILITY_STEERING, "residual_dof": None}
 """What an untagged variant fits with: issue 15's steering and Gaussian residuals (the fit before the tags)."""
 
@@ -201,11 +205,14 @@ def tagged(variants: dict, names) -> dict:
     out = {n: {**GAUSSIAN, **options} for n, options in variants.items()}
     for name in names:
         stem, *tags = name.split("@")
-        numbers = {t: _number_tag(t) for t in tags if t not in TAGS}
+        numbers = {t: _number_tag(t) for t in tags if t not in TAGS and t not in PRIOR_TAGS}
         if stem in variants and tags and None not in numbers.values():
             options = dict(out[stem])
             for t in dict.fromkeys(tags):  # in the name's order, not a set's
-                options.update(TAGS[t] if t in TAGS else numbers[t])
+                if t in PRIOR_TAGS:
+                    options["prior"] = PRIOR_TAGS[t](options["prior"])
+                else:
+                    options.update(TAGS[t] if t in TAGS else numbers[t])
             out[name] = options
     return out
 

@@ -71,6 +71,29 @@ class CaptivePrior:
         base = self.base.replace(**{n: float(normals[n][0]) for n in extra})
         return CaptivePrior(base, self.names + tuple(extra), cov, f"{self.label}; {label}")
 
+    def truncated(self, ranges: dict, label: str) -> "CaptivePrior":
+        """The Gaussian nearest the prior truncated to ``ranges`` ``{name: (low, high)}`` (names it lacks are
+        ignored): one range at a time, the mean and covariance of the normal truncated in that coordinate, exact for
+        one range (the others follow by their regression on it, as a Gaussian's do), the moments matched after each
+        (assumed density filtering; Minka 2001, Expectation propagation, UAI). ``label`` says which ranges."""
+        from scipy.stats import truncnorm
+
+        mean, cov = self.mean.astype(float), self.covariance.astype(float).copy()
+        for name, (low, high) in ranges.items():
+            if name not in self.names:
+                continue
+            j = self.names.index(name)
+            sd = math.sqrt(cov[j, j])
+            a, b = (float(low) - mean[j]) / sd, (float(high) - mean[j]) / sd
+            if not a < b:
+                raise ValueError(f"range of {name} [{low}, {high}]: expected low < high")
+            m, v = truncnorm.stats(a, b, loc=mean[j], scale=sd, moments="mv")
+            gain = cov[:, j] / cov[j, j]  # the regression of every coefficient on this one
+            mean = mean + gain * (float(m) - mean[j])
+            cov = cov - np.outer(gain, gain) * (cov[j, j] - float(v))
+        base = self.base.replace(**{n: float(mean[k]) for k, n in enumerate(self.names)})
+        return CaptivePrior(base, self.names, 0.5 * (cov + cov.T), f"{self.label}; {label}")
+
     def scaled(self, factor: float) -> "CaptivePrior":
         """The prior with every standard deviation multiplied by ``factor`` (the captive-to-free-running scale)."""
         return CaptivePrior(self.base, self.names, self.covariance * float(factor) ** 2,
@@ -110,6 +133,16 @@ class CaptivePrior:
                              f"{np.linalg.matrix_rank(cov)} of {len(names)}): a prior needs every combination of "
                              f"{', '.join(names)} to have a variance (perfectly correlated coefficients do not)") from None
         return cls(ship.coefficients.replace(**cf.values), tuple(names), cov, str(path))
+
+
+def plausible_prior(prior: CaptivePrior) -> CaptivePrior:
+    """``prior`` truncated to the merchant-hull plausibility ranges of the coefficients it has
+    (:func:`mmg.io.plausibility.merchant_hull_ranges`; :meth:`CaptivePrior.truncated`): for the HMRI least squares,
+    whose x'_H = -0.943 lies aft of the stern, x'_H is drawn into [-0.5, 0] and a'_H, correlated with it, follows."""
+    from mmg.io.plausibility import RANGES_FILE, merchant_hull_ranges
+
+    ranges = {n: r[:2] for n, r in merchant_hull_ranges().items() if n in prior.names}
+    return prior.truncated(ranges, f"truncated to the plausible ranges of {', '.join(ranges)} ({RANGES_FILE})")
 
 
 def captive_prior(source, ship: Ship, seed: int = 1) -> CaptivePrior:
