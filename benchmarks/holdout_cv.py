@@ -30,7 +30,8 @@ two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrat
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
 are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
-discrepancy prior's standard deviation f times the published uncertainty; ``NAME@plausible``, the prior truncated to the
+discrepancy prior's standard deviation f times the published figures' standard uncertainty (``@dprior2``: the ± read
+as a standard deviation, the fit before the 95 % reading); ``NAME@plausible``, the prior truncated to the
 merchant-hull plausibility ranges (:func:`~surrogate.calibration.captive_prior.plausible_prior`); ``NAME@per-kind``, the zig-zags
 from the calibrated set and the turns from a turn-neutral fit of the same runs
 (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`; with ``@course@helm`` and ``@t8``, calibrate's default,
@@ -89,7 +90,8 @@ TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True
         "per-kind": {"turns": "turn-neutral"}}
 NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof", "dprior": "discrepancy_prior_scale"}
 """Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals,
-``@dprior<f>`` a factor on the discrepancy prior's standard deviation (the published uncertainty)."""
+``@dprior<f>`` a factor on the discrepancy prior's standard deviation (the published figures' standard
+uncertainty)."""
 PRIOR_TAGS = {"plausible": plausible_prior}
 """Tags that change the prior: ``@plausible`` truncates it to the merchant-hull plausibility ranges (after the
 scale)."""

@@ -65,5 +65,6 @@ def band_parts_text(results, methods, kind: str) -> str:
             "comes from the captive data through the identification (the spread of the simulated values). The *model "
             f"form* is what the set gets wrong on free-running runs beyond that: a Student-t draw added to {indices}, its "
             "scale from the set's residuals on the measured MARIN and HSVA runs (the runs compared with here among "
-            f"them) with two pseudo-observations at the published {published} (`reports.job.model_form`). "
+            f"them) with two pseudo-observations at the standard uncertainty of the published {published}, read as 95 % "
+            "(`reports.job.model_form`). "
             f"{parameter_only[0].upper() + parameter_only[1:]} have no model-form estimate: they are parameter only.")

@@ -47,9 +47,11 @@ def format_index_calibration(report: dict) -> str:
     for title, rows in (("Fitted runs", report["fitted"]), ("Predicted runs", report["predicted"])):
         if not rows:
             continue
+        weighted = nu is not None and any(r.get("residual_weight") is not None for r in rows)
         lines += ["", f"## {title}", "",
                   "| run | index | set | measured | captive prior | calibrated | 95 % band | inside | half-width: "
-                  "parameter / model form |", "|---|---|---|---|---|---|---|---|---|"]
+                  "parameter / model form |" + (" residual weight |" if weighted else ""),
+                  "|---|---|---|---|---|---|---|---|---|" + ("---|" if weighted else "")]
         stated = sorted({r["discrepancy_source"] for r in rows if r.get("discrepancy_source", "fitted runs")
                          != "fitted runs"})
         for r in rows:
@@ -59,7 +61,13 @@ def format_index_calibration(report: dict) -> str:
                          f"{_f(r['prior'])} | "
                          f"{_f(r['predicted'])} | {'range ' if ranged else ''}[{_f(r['lower'])}, {_f(r['upper'])}] | "
                          f"{'-' if ranged else 'yes' if r['inside'] else 'no'} | {_f(r['parameter_halfwidth'], '.2f')} / "
-                         f"{_f(r['discrepancy_halfwidth'], '.2f')}{mark} |")
+                         f"{_f(r['discrepancy_halfwidth'], '.2f')}{mark} |"
+                         + (f" {_f(r.get('residual_weight'), '.2f')} |" if weighted else ""))
+        if weighted:
+            lines += ["", f"residual weight: the index's Student-t weight in the fit, (nu + 1) / (nu + t^2) with nu = "
+                      f"{nu:g} and t its residual in units of its kind's discrepancy: {1 + 1 / nu:.3g} at t = 0, 1 at "
+                      f"t = 1, below 0.5 (t > {math.sqrt(nu + 2):.2f}) the fit counted it at less than half an "
+                      "ordinary index (a run the model cannot follow)."]
         few = sorted({r["band_samples"] for r in rows if r.get("band_kind", "interval") == "range"})
         if few:
             lines += ["", f"range: the range of the valid draws ({', '.join(map(str, few))}), fewer than {MIN_SAMPLES_95}: no "

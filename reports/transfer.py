@@ -4,8 +4,8 @@
 HSVA's nine zig-zags only, with the job's least-squares prior, predicts MARIN's four runs (every index: measured,
 predicted, error, 95 % band with its parameter and model-form parts); the turns, as ``mmguq calibrate`` predicts
 them, from the turn-neutral fit of the same runs. HSVA ran no turn, so the turns' model form is
-the stated discrepancy of an index kind no fitted run measured (the published experiment uncertainty, 2 degrees of
-freedom), and MARIN's zig-zags are steered with HSVA's reversal delay. One more fit of 9 runs: the full budget runs
+the stated discrepancy of an index kind no fitted run measured (the standard uncertainty of the published experiments,
+2 degrees of freedom), and MARIN's zig-zags are steered with HSVA's reversal delay. One more fit of 9 runs: the full budget runs
 it, the quick one does not (and says so).
 
 **Worse than the captive prior**: each index kind whose held-out error (validation.md's held-out section) is larger
@@ -126,7 +126,8 @@ def transfer_section(comparison: CaptiveComparison | None, out, files: list) -> 
             table(cells, ["run", "index", "measured", "|captive prior - measured|", "predicted", "error", "95 % band",
                           "inside", "± parameter", "± model form", "worse than the captive prior"]), "",
             "\\* No HSVA run is a turn: the turns' model form is the stated discrepancy of an index kind no fitted run "
-            "measured (the published experiment uncertainty, ±0.1 Lpp, with 2 degrees of freedom: ±4.3 × 0.1 Lpp). "
+            "measured (the standard uncertainty of the published ±0.1 Lpp, read as 95 %: 0.05 Lpp, with 2 degrees of "
+            "freedom: ±4.3 × 0.05 Lpp). "
             "MARIN's zig-zags are steered with HSVA's reversal delay (MARIN's own is unknown to this fit), each about "
             "its own approach course. Overshoots in deg, advance and tactical diameter in Lpp. "
             "Table: [`validation_transfer.csv`](validation_transfer.csv).", ""] + _transfer_worse(

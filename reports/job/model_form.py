@@ -5,8 +5,9 @@ approach speed, each zig-zag steered as its facility steers (the index fit's sim
 :func:`surrogate.calibration.index_targets.simulate_indices`). Per index kind (first and second
 overshoot, advance, tactical diameter) its residuals e_i = measured - predicted give the model-form
 discrepancy with the index fit's estimator and nothing fitted (no leverage):
-sigma^2 = (NU0 u^2 + sum e_i^2) / (NU0 + n), NU0 pseudo-observations at the published experiment
-uncertainty u (:mod:`surrogate.calibration.index_fit`), and NU0 + n degrees of freedom. That is what
+sigma^2 = (NU0 u^2 + sum e_i^2) / (NU0 + n), NU0 pseudo-observations at the standard uncertainty u of
+the published experiments (±1 deg, ±0.1 Lpp read as 95 %: 0.5 deg, 0.05 Lpp;
+:mod:`surrogate.calibration.index_fit`), and NU0 + n degrees of freedom. That is what
 a band of that set's prediction needs beside its parameter part: the error of the set on free-running
 runs that the captive data's noise does not explain. The runs a report compares with are among
 those residuals (in-sample), which the band's description says.
@@ -33,16 +34,17 @@ def residual_terms(errors: dict[str, np.ndarray], label: str, runs: dict[str, li
     """The model-form term of each index kind from a set's residuals ``errors`` ``{kind: measured - predicted}``
     (module docstring); ``runs`` names the runs of each kind."""
     from surrogate.calibration.index_fit import NU0
-    from surrogate.calibration.index_targets import INDEX_KINDS, KIND_UNITS, PUBLISHED_UNCERTAINTY
+    from surrogate.calibration.index_targets import INDEX_KINDS, KIND_UNITS, PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY
 
     output = {kind: index for kinds in INDEX_KINDS.values() for kind, index in kinds.items()}
     terms = {}
     for kind, e in errors.items():
         e = e[np.isfinite(e)]
-        u = PUBLISHED_UNCERTAINTY[kind]
+        u = STANDARD_UNCERTAINTY[kind]
         std = math.sqrt((NU0 * u**2 + float(np.sum(e**2))) / (NU0 + e.size))
         source = (f"the {label} set's residuals on {e.size} measured runs ({', '.join(runs[kind])}; the runs "
-                  f"compared with among them) with {NU0:g} pseudo-observations at the published ±{u:g} {KIND_UNITS[kind]}")
+                  f"compared with among them) with {NU0:g} pseudo-observations at {u:g} {KIND_UNITS[kind]}, the standard "
+                  f"uncertainty of the published ±{PUBLISHED_UNCERTAINTY[kind]:g} {KIND_UNITS[kind]} read as 95 %")
         terms[output[kind]] = ModelFormTerm(output[kind], std, NU0 + e.size, source, KIND_UNITS[kind])
     return terms
 

@@ -24,18 +24,21 @@ from mmg.io.plausibility import check_identified, implausible_coefficients, plau
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
-from surrogate.calibration.index_fit import FITTED, IndexFit, fit_indices
+from surrogate.calibration.index_fit import FITTED, NU0, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import predict_targets
-from surrogate.calibration.index_targets import target_of
+from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, target_of
 
 DEFAULT_PRIOR_SCALE = 2.5
 """The captive prior's standard deviations are multiplied by this before the fit: the HMRI least-squares covariance
 holds the regressions' noise only, not how far a free-running model is from the captive one. Chosen by the held-out
 interval score of leave-one-run-out cross-validation over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py), mean
-of band seeds 1 / 2 / 3, with calibrate's other defaults (each run's course and approach helm, per-kind turns):
-3.87 at 2.5 with Student-t residuals (:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 4.12 at 3, 4.63 at 2;
-Gaussian residuals 4.09 at 3, 4.48 at 2.5, 4.95 at 2. At 2.5 the held-out overshoots are 0.39 / 0.61 deg off (0.42 /
-0.69 at 2, 0.38 / 0.49 at 3), their bands' median half-width 3.1-3.3x that (2.9-3.1 at 2, 3.4-3.9 at 3). Issue 15
+of band seeds 1 / 2 / 3, with calibrate's other defaults (each run's course and approach helm, per-kind turns, the
+discrepancy prior at the published figures read as 95 %,
+:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`): 3.01 at 2.5 with Student-t residuals
+(:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 3.14 at 3, 3.19 at 2; Gaussian residuals 3.05 at 2.5, 3.06
+at 3, 3.27 at 2. At 2.5 the held-out overshoots are 0.38 / 0.52 deg off (0.39 / 0.52 at 2, 0.37 / 0.53 at 3;
+Gaussian at 2.5 0.39 / 0.48), their bands' median half-width 2.5-2.7x that. Before the 95 % reading (the ± a
+standard deviation) it was chosen the same way: 3.87 at 2.5 with Student-t residuals, 4.12 at 3, 4.63 at 2. Issue 15
 chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1)."""
 
 
@@ -43,14 +46,15 @@ DEFAULT_TURNS = "turn-neutral"
 """How calibrate predicts turning circles (:data:`~surrogate.calibration.held_out.TURN_TREATMENTS`): from the
 turn-neutral fit of the same runs. Chosen by leave-one-run-out over the 13 MARIN and HSVA runs
 (benchmarks/holdout_cv.py ``@per-kind`` against the calibrated set itself): with calibrate's other defaults,
-advance and tactical diameter MAE 0.030 / 0.097 Lpp against 0.102 / 0.261 (the captive prior's 0.126 / 0.133), the
-overshoots unchanged, interval score 3.70 against 3.83 at band seed 1; at prior scale 2 with Gaussian residuals
+advance and tactical diameter MAE 0.025 / 0.101 Lpp against 0.127 / 0.322 (the captive prior's 0.126 / 0.133), the
+overshoots unchanged, interval score 3.29 against 5.94 at band seed 1 (before the 95 % reading of the published
+uncertainty: 0.030 / 0.097 against 0.102 / 0.261, 3.70 against 3.83); at prior scale 2 with Gaussian residuals
 0.059 / 0.088 against 0.105 / 0.271, 4.63 / 5.00 / 5.22 against 4.67 / 5.07 / 5.29 at band seeds 1 / 2 / 3. With one turn per
 side, the held-out turn is predicted from the other side's, which the fitted asymmetry gets the wrong way round; the
 zig-zags' information on the turns does not transfer, so the turns keep the captive prior's."""
 TURN_RULE = ("turning circles take the turn-neutral fit of the same runs (only the coefficient directions that leave "
              "the 35 deg turns unchanged fitted): leave-one-run-out over the MARIN and HSVA runs predicts the turns "
-             "better so (advance and TD MAE 0.030 / 0.097 Lpp against 0.102 / 0.261 from the main set)")
+             "better so (advance and TD MAE 0.025 / 0.101 Lpp against 0.127 / 0.322 from the main set)")
 """What ``[manoeuvre_sets.turning]`` says of itself."""
 
 BAND_FLOOR = 1e-6
@@ -109,10 +113,22 @@ def turning_set(turn_fit: IndexFit) -> dict:
                             "plausibility": plausibility_table(turn_fit.coefficients().to_dict())}}
 
 
+def discrepancy_prior(fit: IndexFit) -> dict:
+    """What the fit's discrepancy was pooled with (:mod:`surrogate.calibration.index_fit`): the prior std per kind,
+    its pseudo-observations and where the std comes from."""
+    scale = float(fit.options.get("discrepancy_prior_scale", 1.0))
+    return {"std": {k: scale * STANDARD_UNCERTAINTY[k] for k in fit.discrepancy},
+            "pseudo_observations": NU0,
+            "rule": (f"{scale:g} x " if scale != 1.0 else "") + "the standard uncertainty of the published experiments "
+                    f"(+-{PUBLISHED_UNCERTAINTY['os1']:g} deg, +-{PUBLISHED_UNCERTAINTY['advance']:g} Lpp read as "
+                    f"expanded uncertainties at 95 %, coverage factor {COVERAGE_FACTOR:g})"}
+
+
 def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, turn_fit: IndexFit | None = None):
     """The fitted set as a coefficient file (:mod:`mmg.io.coeffile`): the posterior as ``[covariance]``,
     the discrepancy per index kind as ``[discrepancy]`` (std, with its degrees of freedom in
-    ``[calibration.discrepancy_dof]``), the covariance the bands vary with it (``[calibration.band_covariance]``,
+    ``[calibration.discrepancy_dof]``, the prior it was pooled with in ``[calibration.discrepancy_prior]``), the
+    covariance the bands vary with it (``[calibration.band_covariance]``,
     :func:`band_covariance`), the facilities' steering procedures and the fit's provenance; ``turn_fit``, the set the
     turning circles take (:func:`turning_set`), as ``[manoeuvre_sets.turning]``."""
     from mmg.io import coeffile
@@ -127,6 +143,7 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, 
         "seed": int(seed), "fitted_directions": int(fit.directions.shape[1]),
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy_dof": {k: float(v) for k, v in fit.dof.items()},
+        "discrepancy_prior": discrepancy_prior(fit),
         "band_covariance": _band_table(fit), "turns": "calibrated" if turn_fit is None else DEFAULT_TURNS,
         "procedures": {f: vars(p) for f, p in fit.procedures.items()},
         "steering": dict(fit.steering), "options": _plain(fit.options), "notes": list(fit.notes),
@@ -204,6 +221,8 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
                 for r in predict_in_order(ship, groups, names, n_samples=n_samples, seed=seed, unmeasured=unmeasured)]
 
     fitted, predicted = rows_of(fit_runs), rows_of(predict_runs)
+    for row in fitted:  # how much each fitted index counted: its Student-t weight in the fit that predicts it
+        row["residual_weight"] = (turn_fit if row["set"] == "turning" else fit).residual_weight(row["run"], row["kind"])
     prior_rows = predict_targets(ship, None, list(targets.values()), prior=base, n_samples=n_samples, seed=seed).rows
     prior_point = {(r["run"], r["kind"]): r["predicted"] for r in prior_rows}
     for row in fitted + predicted:

@@ -25,8 +25,9 @@ What no coefficient set explains is the **discrepancy**: one standard deviation 
 (``os1``, ``os2``, ``advance``, ``tactical_diameter``), estimated from the fit's residuals e_i
 corrected by their leverage, sigma^2 = sum e_i^2 / sum (1 - h_ii) with h the hat matrix of the
 regularised linearised fit (E[e_i^2] = sigma^2 (1 - h_ii)), pooled with a weak prior: ``NU0``
-pseudo-observations at the published experimental uncertainty (REFERENCE §3: +-1 deg on overshoots,
-+-0.1 Lpp on advance and tactical diameter). The exact leave-one-out residuals of the linearised
+pseudo-observations at the standard uncertainty of the published experiments (REFERENCE §3: +-1 deg on
+overshoots, +-0.1 Lpp on advance and tactical diameter, read as expanded uncertainties at 95 %: 0.5 deg and 0.05 Lpp,
+:data:`~surrogate.calibration.index_targets.STANDARD_UNCERTAINTY`). The exact leave-one-out residuals of the linearised
 fit, e_i / (1 - h_ii), are kept as ``loo_residuals``. The residual weights W are 1 / discrepancy^2, re-estimated and the
 fit repeated ``passes`` times. The residuals are Student-t (:data:`RESIDUAL_DOF` degrees of freedom), a scale
 mixture of normals: each pass weights a residual by (nu + 1) / (nu + t^2), t it in units of its kind's discrepancy,
@@ -54,7 +55,7 @@ from mmg.io.plausibility import check_positive
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, whitening
 from surrogate.calibration.index_targets import (
-    PUBLISHED_UNCERTAINTY, Target, facility_procedures, measured_vector, observation_kinds, simulate_indices,
+    PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, Target, facility_procedures, measured_vector, observation_kinds, simulate_indices,
 )
 
 NU0 = 2.0
@@ -83,7 +84,11 @@ prior scale 2 of the time: 4.41 / 4.41 / 5.08 at band seeds 1 / 2 / 3 against 4.
 4: 4.71, 2: 5.46 at seed 1); second overshoots 0.69 against 0.74 deg, first 0.42 against 0.42, advance and tactical
 diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2, 4) predict the second overshoots a little
 better still (0.64-0.68 deg) but widen the bands. At calibrate's prior scale 2.5, 3.70 / 3.97 / 3.94 against 4.08 /
-4.61 / 4.76 Gaussian, second overshoots 0.61 against 0.70 deg."""
+4.61 / 4.76 Gaussian, second overshoots 0.61 against 0.70 deg. With the discrepancy prior at the published figures
+read as 95 % (:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`, the default since) the margin is small:
+3.29 / 2.82 / 2.93 against 3.08 / 3.06 / 3.01 Gaussian (mean 3.01 against 3.05), first overshoots 0.38 against
+0.39 deg, second 0.52 against 0.48; kept on that mean, a margin within the band seeds' spread (a nested
+leave-one-run-out at seed 1 chose Gaussian residuals at prior scale 3 in 10 of 13 folds; benchmarks/README.md)."""
 
 
 @dataclass
@@ -113,6 +118,16 @@ class IndexFit:
     """The fit's other options (kind weights, turn-neutral, discrepancy scaling), as given."""
     size_reference: dict = field(default_factory=dict)
     """Each kind's mean size (:func:`index_sizes` of the prior's indices), the discrepancy scaling's reference."""
+    residual_weights: np.ndarray | None = None
+    """Each fitted index's Student-t weight (nu + 1) / (nu + t^2) in the last pass, in the order of ``residuals``
+    (all 1 with Gaussian residuals): below 1, the fit counted that index less than an ordinary one."""
+
+    def residual_weight(self, run: str, kind: str) -> float | None:
+        """The Student-t weight of fitted ``run``'s ``kind`` (None: not a fitted index, or no weights kept)."""
+        if self.residual_weights is None:
+            return None
+        keys = [(t.name, k) for t in self.targets for k in t.kinds]
+        return float(self.residual_weights[keys.index((run, kind))]) if (run, kind) in keys else None
 
     def discrepancy_factor(self, kind: str, size: float) -> float:
         """The factor on ``kind``'s discrepancy at an index of ``size``: (size / the kind's mean size)^gamma,
@@ -192,8 +207,8 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     or, with None, Gaussian (the earlier fit). ``passes``: how many times the weights and the discrepancy are
     re-estimated and the fit repeated (default 3 with Student-t residuals, whose weights need the residuals of a
     first pass; 2 with Gaussian ones). ``discrepancy_prior_scale``: a factor on the discrepancy prior's standard
-    deviation, the published uncertainty (0.5 reads the published +-1 deg and +-0.1 Lpp as expanded uncertainties at
-    95 %; for trying, not cross-validated into the default)."""
+    deviation, the published figures' standard uncertainty (2 reads the published +-1 deg and +-0.1 Lpp as standard
+    deviations, the fit before the expanded reading; for trying)."""
     discrepancy_prior_scale = check_positive("discrepancy_prior_scale", discrepancy_prior_scale, "")
     if residual_dof is not None:
         residual_dof = check_positive("residual_dof", residual_dof, "degrees of freedom (None: Gaussian residuals)")
@@ -210,7 +225,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     p = len(prior.names)
     targets, y, f0, J_full, left_out, notes = _prior_slopes(ship, prior, L, targets, procedures, steering)
     kinds = observation_kinds(targets)
-    disc_prior = {k: discrepancy_prior_scale * PUBLISHED_UNCERTAINTY[k] for k in dict.fromkeys(kinds)}
+    disc_prior = {k: discrepancy_prior_scale * STANDARD_UNCERTAINTY[k] for k in dict.fromkeys(kinds)}
     disc = dict(disc_prior)
     sizes = index_sizes(f0, kinds)
     size_ref = {k: float(np.mean(sizes[[kk == k for kk in kinds]])) for k in dict.fromkeys(kinds)}
@@ -241,7 +256,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     cov = L @ cov_z @ L.T
     return IndexFit(prior, mean, cov, z, V, lam, disc, dof, procedures or {}, targets, e, loo, whitening=L,
                     fitted_covariance_z=Ck, left_out=left_out, notes=notes, steering=steering, options=options,
-                    size_reference=size_ref)
+                    size_reference=size_ref, residual_weights=u)
 
 
 def index_sizes(values: np.ndarray, kinds) -> np.ndarray:

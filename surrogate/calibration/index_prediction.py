@@ -24,7 +24,7 @@ from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import NU0, IndexFit
 from surrogate.calibration.index_targets import (
-    KIND_UNITS, PUBLISHED_UNCERTAINTY, Target, measured_vector, observation_kinds, simulate_indices,
+    KIND_UNITS, STANDARD_UNCERTAINTY, Target, measured_vector, observation_kinds, simulate_indices,
 )
 
 @dataclass
@@ -47,10 +47,11 @@ def unmeasured_discrepancy(kind: str, discrepancy: dict, dof: dict, rule: str = 
     """(std, degrees of freedom) of the model-form discrepancy of an index ``kind`` no fitted run measured.
 
     ``"published"`` (the default): the discrepancy estimator of :func:`~surrogate.calibration.index_fit.fit_indices`
-    with no residual of that kind, i.e. its prior: the published experiment uncertainty (REFERENCE §3: +-1 deg,
-    +-0.1 Lpp) with ``NU0`` degrees of freedom. ``"ratio"``: the measured kinds' discrepancies in units of their
-    published uncertainty, pooled (root mean square weighted by their degrees of freedom), times the kind's
-    published uncertainty, with the pooled degrees of freedom. ``"zero"``: none (the parameter band alone)."""
+    with no residual of that kind, i.e. its prior: the standard uncertainty of the published experiments (REFERENCE
+    §3: +-1 deg, +-0.1 Lpp at 95 %, so 0.5 deg, 0.05 Lpp; :data:`~surrogate.calibration.index_targets.STANDARD_UNCERTAINTY`)
+    with ``NU0`` degrees of freedom. ``"ratio"``: the measured kinds' discrepancies in units of their standard
+    uncertainty, pooled (root mean square weighted by their degrees of freedom), times the kind's standard
+    uncertainty, with the pooled degrees of freedom. ``"zero"``: none (the parameter band alone)."""
     if rule not in UNMEASURED_RULES:
         raise ValueError(f"unknown rule {rule!r} for an index kind no fitted run measured "
                          f"(choose one of {', '.join(UNMEASURED_RULES)})")
@@ -59,9 +60,9 @@ def unmeasured_discrepancy(kind: str, discrepancy: dict, dof: dict, rule: str = 
     if rule == "ratio" and discrepancy:
         nu = {k: dof.get(k, NU0) for k in discrepancy}
         total = sum(nu.values())
-        ratio = math.sqrt(sum(nu[k] * (discrepancy[k] / PUBLISHED_UNCERTAINTY[k]) ** 2 for k in discrepancy) / total)
-        return ratio * PUBLISHED_UNCERTAINTY[kind], total
-    return PUBLISHED_UNCERTAINTY[kind], NU0
+        ratio = math.sqrt(sum(nu[k] * (discrepancy[k] / STANDARD_UNCERTAINTY[k]) ** 2 for k in discrepancy) / total)
+        return ratio * STANDARD_UNCERTAINTY[kind], total
+    return STANDARD_UNCERTAINTY[kind], NU0
 
 
 def _fit_discrepancy(fit: IndexFit, kinds, discrepancy, dof, unmeasured: str):

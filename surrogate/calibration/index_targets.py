@@ -34,7 +34,19 @@ INDEX_KINDS = {"turning": {"advance": "advance_lpp", "tactical_diameter": "tacti
 :func:`mmg.manoeuvres.dispatch.indices`."""
 KIND_UNITS = {"os1": "deg", "os2": "deg", "advance": "Lpp", "tactical_diameter": "Lpp"}
 PUBLISHED_UNCERTAINTY = {"os1": 1.0, "os2": 1.0, "advance": 0.1, "tactical_diameter": 0.1}
-"""Published free-running experiment uncertainty (REFERENCE §3): the discrepancy prior's scale."""
+"""Published free-running experiment uncertainty (REFERENCE §3), as published: the ± of an index (deg, Lpp). The
+unit a held-out interval score is counted in, and the smallest size an index is given."""
+COVERAGE_FACTOR = 2.0
+"""What the published ± is read as: an expanded uncertainty U = k u at about 95 % with coverage factor k = 2, the
+way towing-tank results are stated (ITTC 7.5-02-01-01, after the ISO GUM). Leave-one-run-out over the 13 MARIN and
+HSVA runs supports it against the other reading (the ± a standard deviation, k = 1; benchmarks/holdout_cv.py
+``@dprior2``): with calibrate's defaults, interval score 3.29 / 2.82 / 2.93 at band seeds 1 / 2 / 3 against 3.70 /
+3.97 / 3.94, overshoots 0.38 / 0.52 deg off against 0.39 / 0.61, and a nested selection between the two chose it in 11
+of 13 folds (the README's cross-validation)."""
+STANDARD_UNCERTAINTY = {kind: u / COVERAGE_FACTOR for kind, u in PUBLISHED_UNCERTAINTY.items()}
+"""The standard uncertainty u = U / k of the published figures (deg, Lpp): the scale of the model-form discrepancy's
+prior (:mod:`surrogate.calibration.index_fit`), of an index kind no fitted run measured
+(:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`) and of the main job's model form."""
 
 
 @dataclass(frozen=True)

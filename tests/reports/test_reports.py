@@ -109,7 +109,8 @@ def test_tactical_diameter_interval_is_the_samples_95_percent_and_the_report_say
 @pytest.mark.skipif(not HAVE_MARIN, reason=f"MARIN free-running data not found in {mmg.marin_run_path('tc_35').parent}")
 def test_the_job_bands_hold_the_sets_model_form(quick, l7):
     """bands.md's least-squares tactical-diameter band adds the set's model form beside its parameter part: the
-    model form's std is the set's error on the two measured turns, sqrt((2 x 0.1^2 + e_35^2 + e_-35^2) / 4) with e
+    model form's std is the set's error on the two measured turns, sqrt((2 x 0.05^2 + e_35^2 + e_-35^2) / 4) (two
+    pseudo-observations at the published +-0.1 Lpp read as 95 %) with e
     the measured tactical diameter less the set's own run at the run's approach speed (simulated here with mmg,
     independently of the job), and the band holds its parameter part."""
     from mmg.io.runs import read_run_for
@@ -128,7 +129,7 @@ def test_the_job_bands_hold_the_sets_model_form(quick, l7):
         sim = mmg.simulate(l7.with_particulars(U0=float(run.attrs["U0"])), est.to_coefficient_set(), turn)
         errors.append(float(mmg.turning_indices(run).tactical_diameter_lpp[0])
                       - float(mmg.turning_indices(sim).tactical_diameter_lpp[0]))
-    assert row.model_form_std == pytest.approx(np.sqrt((2 * 0.1**2 + np.sum(np.square(errors))) / 4), rel=1e-6)
+    assert row.model_form_std == pytest.approx(np.sqrt((2 * 0.05**2 + np.sum(np.square(errors))) / 4), rel=1e-6)
     assert row.model_form_dof == 4.0
     assert row.low_95 < row.parameter_low_95 and row.parameter_high_95 < row.high_95
     assert row.band_contents.startswith("parameter and model form (model form std")

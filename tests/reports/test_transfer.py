@@ -69,9 +69,8 @@ def test_a_transfer_not_run_says_why(tmp_path):
 def test_transfer_rows_are_marins_measured_runs_predicted_from_hsvas(tmp_path, l7):
     """Fitted to HSVA's nine zig-zags with the HMRI least-squares prior: MARIN's four runs, their turns measured as
     REFERENCE §3a gives them, each error 100 (predicted - measured) / measured; the turns' model form the published
-    uncertainty (no HSVA run is a turn); validation.md's table and CSV are those rows."""
+    ±0.1 Lpp read as 95 %, 0.05 Lpp (no HSVA run is a turn); validation.md's table and CSV are those rows."""
     from mmg.io.hmri import read_hmri
-    from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY
     from surrogate.identification.least_squares import LeastSquares
 
     estimator = LeastSquares(rudder_force="rudder_axes").fit(read_hmri())
@@ -84,7 +83,7 @@ def test_transfer_rows_are_marins_measured_runs_predicted_from_hsvas(tmp_path, l
         assert r.error_pct == pytest.approx(100.0 * (r.predicted - r.measured) / r.measured, rel=1e-12)
         if (r.run, r.kind) in MARIN_TURNS:
             assert r.measured == pytest.approx(MARIN_TURNS[(r.run, r.kind)], abs=0.005)
-            assert r.discrepancy_std == PUBLISHED_UNCERTAINTY[r.kind]
+            assert r.discrepancy_std == pytest.approx(0.05, rel=1e-15)
             assert "no fitted run measured" in r.discrepancy_source
     assert set(zip(rows["run"], rows["kind"])) >= set(MARIN_TURNS)
     assert comparison.wall_s > 0 and comparison.delays["HSVA"] > 0

@@ -51,7 +51,8 @@ def test_turns_come_from_the_turn_neutral_fit_and_the_file_holds_it(l7, measured
     np.testing.assert_array_equal([cf.values[n] for n in plain.names], plain.mean)
     turn = cf.for_manoeuvre("turning", str(out))
     np.testing.assert_array_equal([turn.values[n] for n in neutral.names], neutral.mean)
-    np.testing.assert_allclose(turn.covariance[1], neutral.covariance, rtol=1e-15, atol=0)
+    # the reader gives the symmetric part of a [covariance] (the fit's is symmetric to rounding only)
+    np.testing.assert_allclose(turn.covariance[1], 0.5 * (neutral.covariance + neutral.covariance.T), rtol=1e-15, atol=0)
     assert dict(turn.discrepancy) == pytest.approx(neutral.discrepancy, rel=1e-15)
     assert cf.for_manoeuvre("zigzag") is cf and report["turns"]["treatment"] == "turn-neutral"
 

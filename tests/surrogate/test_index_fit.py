@@ -14,7 +14,7 @@ from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.held_out import leave_one_out, summarise
 from surrogate.calibration.index_fit import fit_indices
 from surrogate.calibration.index_prediction import predict_targets
-from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, facility_procedures, target_of
+from surrogate.calibration.index_targets import STANDARD_UNCERTAINTY, facility_procedures, target_of
 
 FINE = 0.01  # s: step and save interval of the synthetic trials, so the rudder's reversal start is resolved
 
@@ -97,7 +97,7 @@ def test_fit_recovers_the_indices_of_the_true_ship(l7, synthetic):
     err_after = np.array([abs(r["predicted"] - r["measured"]) for r in after if r["units"] == "deg"])
     assert err_after.mean() < 0.25 * err_before.mean()
     # no model-form error in these trials: the discrepancy shrinks from its prior toward the residuals
-    assert fit.discrepancy["os1"] < 0.6 * PUBLISHED_UNCERTAINTY["os1"]
+    assert fit.discrepancy["os1"] < 0.6 * STANDARD_UNCERTAINTY["os1"]
     # the truth lies inside the posterior's 99 % ellipsoid in the fitted directions
     j = [fit.names.index(n) for n in ("Y_r", "N_r")]
     d = np.array([truth.column(n)[0] for n in ("Y_r", "N_r")]) - fit.mean[j]
@@ -139,8 +139,17 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
     text = capsys.readouterr()
     assert code == 0, text.err
     assert "Predicted runs" in text.out and "run2" in text.out
+    # each fitted index with its Student-t weight (nu = 8: at most 9/8), the predicted ones without
+    fitted_table, predicted_table = text.out.split("## Fitted runs")[1].split("## Predicted runs")
+    weights = [float(line.rsplit("|", 2)[1]) for line in fitted_table.splitlines() if line.startswith(("| run0 ", "| run1 "))]
+    assert len(weights) == 4 and all(0.0 < w <= 9 / 8 + 5e-3 for w in weights)
+    assert "(nu + 1) / (nu + t^2) with nu = 8" in fitted_table and "residual weight" not in predicted_table
     cf = coeffile.read(out)
     assert cf.ship == "kvlcc2-l7" and cf.covariance is not None and set(cf.discrepancy) == {"os1", "os2"}
+    # what the discrepancy was pooled with: the published +-1 deg read as 95 %, two pseudo-observations
+    pooled = cf.tables["calibration"]["discrepancy_prior"]
+    assert pooled["std"] == {"os1": 0.5, "os2": 0.5} and pooled["pseudo_observations"] == 2.0
+    assert "+-1 deg, +-0.1 Lpp read as expanded uncertainties at 95 %, coverage factor 2" in pooled["rule"]
     assert main(["montecarlo", "--from", str(out), "--manoeuvre", "zigzag", "--n", "8", "--chunk-size", "8",
                  "--workers", "1", "--no-progress", "--out", str(tmp_path / "mc.nc")]) == 0
     assert main(["calibrate", "--fit", "nonexistent_run"]) == 2
@@ -148,14 +157,16 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
 
 
 def test_a_kind_no_fitted_run_measured_gets_a_stated_discrepancy():
-    """The estimator's own prior (published uncertainty, NU0 dof), the measured kinds' ratio, or none if asked."""
+    """The estimator's own prior (the published +-0.1 Lpp read as 95 %: 0.05 Lpp, NU0 dof), the measured kinds' ratio
+    (the same whichever reading: 2 and 1 deg are 4 and 2 standard uncertainties, rms sqrt(10), times 0.05 Lpp), or
+    none if asked."""
     from surrogate.calibration.index_fit import NU0
     from surrogate.calibration.index_prediction import unmeasured_discrepancy
 
     disc, dof = {"os1": 2.0, "os2": 1.0}, {"os1": 12.0, "os2": 12.0}
-    assert unmeasured_discrepancy("tactical_diameter", disc, dof) == (PUBLISHED_UNCERTAINTY["tactical_diameter"], NU0)
+    assert unmeasured_discrepancy("tactical_diameter", disc, dof) == (pytest.approx(0.05, rel=1e-15), NU0)
     s, nu = unmeasured_discrepancy("advance", disc, dof, "ratio")
-    assert s == pytest.approx(math.sqrt(2.5) * PUBLISHED_UNCERTAINTY["advance"]) and nu == 24.0
+    assert s == pytest.approx(math.sqrt(10.0) * 0.05, rel=1e-12) and nu == 24.0
     assert unmeasured_discrepancy("advance", disc, dof, "zero") == (0.0, math.inf)
     with pytest.raises(ValueError, match="published, ratio, zero"):
         unmeasured_discrepancy("advance", disc, dof, "guess")
@@ -167,12 +178,13 @@ def test_a_turn_predicted_from_zigzags_alone_says_where_its_discrepancy_comes_fr
     rows = predict_targets(l7, fit, targets[-1:], n_samples=20, seed=1).rows
     assert {r["kind"] for r in rows} == {"advance", "tactical_diameter"}
     for r in rows:
-        assert r["discrepancy_std"] == PUBLISHED_UNCERTAINTY[r["kind"]] and "no fitted run measured" in r["discrepancy_source"]
-        assert r["halfwidth"] > 2 * PUBLISHED_UNCERTAINTY[r["kind"]]  # Student-t with 2 dof: 4.3 sigma
+        # the published +-0.1 Lpp read as an expanded uncertainty at 95 % (k = 2)
+        assert r["discrepancy_std"] == pytest.approx(0.05, rel=1e-15) and "no fitted run measured" in r["discrepancy_source"]
+        assert r["halfwidth"] > 2 * 0.05  # Student-t with 2 dof: 4.3 sigma
 
 
 def test_neutral_options_leave_the_fit_as_it_is(l7, synthetic):
-    """Kind weights of 1, no discrepancy scaling, the discrepancy prior as published: the same fit to the last bit."""
+    """Kind weights of 1, no discrepancy scaling, the discrepancy prior unscaled: the same fit to the last bit."""
     _, prior, targets = synthetic
     a = fit_indices(l7, targets[:4], prior, passes=1)
     b = fit_indices(l7, targets[:4], prior, passes=1, kind_weights={"os1": 1.0, "os2": 1.0}, discrepancy_scaling=0.0,
@@ -312,7 +324,7 @@ def test_own_facility_steering_takes_the_predicted_facility_s_other_zigzags(l7, 
 
 
 def test_student_t_residuals_let_a_run_the_model_cannot_follow_pull_less(l7, synthetic):
-    """One trial's second overshoot put 6 deg off (six times the published uncertainty: a run no coefficient set
+    """One trial's second overshoot put 6 deg off (six times the published +-1 deg: a run no coefficient set
     follows). The Gaussian fit's second-overshoot discrepancy swells with it, so every second overshoot weighs less and
     the clean trials, which the true ship made, are fitted worse; Student-t residuals give the bad one a small weight,
     keep the discrepancy near the clean fit's and fit the clean trials about as the clean fit does."""
@@ -330,12 +342,18 @@ def test_student_t_residuals_let_a_run_the_model_cannot_follow_pull_less(l7, syn
     def clean_error(fit):  # mean |residual| of the five clean zig-zags' overshoots (the first target is the bad one)
         return np.mean(np.abs(fit.residuals[2:12]))
 
-    assert clean_error(gaussian) > 1.5 * clean_error(clean)  # 0.22 against 0.11 deg
-    assert clean_error(student) < 1.25 * clean_error(clean)  # 0.12
-    assert student.discrepancy["os2"] < 0.5 * gaussian.discrepancy["os2"]  # 0.79 against 2.16 deg (clean 0.56)
+    assert clean_error(gaussian) > 1.5 * clean_error(clean)  # 0.24 against 0.05 deg
+    assert clean_error(student) < 1.25 * clean_error(clean)  # 0.06
+    assert student.discrepancy["os2"] < 0.5 * gaussian.discrepancy["os2"]  # 0.42 against 2.16 deg (clean 0.28)
     assert student.residuals[1] == pytest.approx(6.0, abs=0.5)  # the bad residual stays whole
     # the band's draw has the residuals' tails: at most nu degrees of freedom
     assert student.dof["os2"] == 2.0 and gaussian.dof["os2"] > 2.0
+    # the weights the report shows: the bad second overshoot counted at a fraction of an ordinary index, the clean ones
+    # near 1 or above (at most (nu + 1) / nu, a zero residual), every Gaussian weight exactly 1
+    assert student.residual_weight(bad.name, "os2") < 0.2
+    others = [student.residual_weight(t.name, k) for t in corrupted for k in t.kinds if (t.name, k) != (bad.name, "os2")]
+    assert min(others) > 0.5 and max(others) <= 1.5
+    assert np.all(gaussian.residual_weights == 1.0) and gaussian.residual_weight("no such run", "os1") is None
 
 
 def test_residual_dof_and_the_discrepancy_prior_scale_must_be_positive_numbers(l7, synthetic):
