@@ -71,7 +71,7 @@ from surrogate.calibration.held_out import (
 )
 from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE
 from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RESIDUAL_DOF, RUN_STEERING, fit_indices
-from surrogate.calibration.index_prediction import UNMEASURED_RULES, predict_targets
+from surrogate.calibration.index_prediction import BAND_SAMPLES, UNMEASURED_RULES, predict_targets
 from surrogate.calibration.index_targets import INDEX_KINDS
 
 TURN_KINDS = ("advance", "tactical_diameter")
@@ -274,7 +274,8 @@ def main(argv=None) -> int:
     parser.add_argument("--json", action="store_true")
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--scales", default="1,3,10", help="captive prior scales to cross-validate")
-    parser.add_argument("--samples", type=int, default=200)
+    parser.add_argument("--samples", type=int, default=BAND_SAMPLES,
+                        help="posterior samples per band (default: calibrate's)")
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--facility-only", action="store_true",
                         help="only the facility hold-out: fit on MARIN's runs, predict HSVA's")

@@ -38,6 +38,7 @@ def _calibrate_indices(args) -> int:
     from reports.calibration_summary import format_index_calibration
     from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE, DEFAULT_TURNS, run_index_calibration
     from surrogate.calibration.index_fit import RUN_STEERING
+    from surrogate.calibration.index_prediction import BAND_SAMPLES
 
     given = [option for option, value in (("--parameters", args.parameters), ("--prior-std", args.prior_std))
              if value is not None]
@@ -60,7 +61,7 @@ def _calibrate_indices(args) -> int:
         report = run_index_calibration(
             fit, predict, ship=mmg.load_ship(args.ship), folders=args.free_running,
             prior=args.prior or "hmri", prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
-            out=args.out, seed=args.seed, n_samples=args.samples, asymmetry=asymmetry, fit_options=steering,
+            out=args.out, seed=args.seed, n_samples=BAND_SAMPLES if args.samples is None else args.samples, asymmetry=asymmetry, fit_options=steering,
             unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS)
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
@@ -112,7 +113,8 @@ def _calibrate_replay(args) -> int:
     try:
         report = run_calibration(folder, fit, predict,
                                  parameters=_names(args.parameters) if args.parameters else None, out=args.out,
-                                 seed=args.seed, ship=args.ship, prior_std=args.prior_std, n_samples=args.samples)
+                                 seed=args.seed, ship=args.ship, prior_std=args.prior_std,
+                                 **({} if args.samples is None else {"n_samples": args.samples}))
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_report(report))
@@ -170,7 +172,9 @@ def add_calibrate_parser(sub) -> None:
     cal.add_argument("--ship", default="kvlcc2-l7", help=ship_help())
     cal.add_argument("--prior-std", type=float, default=None,
                      help="replay: relative prior standard deviation (default 0.1)")
-    cal.add_argument("--samples", type=int, default=200, help="posterior samples for the prediction bands")
+    cal.add_argument("--samples", type=int, default=None,
+                     help="posterior samples for the prediction bands (default: 1000 with --method indices, 200 with "
+                          "replay)")
     cal.add_argument("--seed", type=int, default=1, help="seed of the posterior samples")
     cal.add_argument("--out", type=Path, default=None, help="calibrated coefficient set (.toml)")
     cal.add_argument("--json", action="store_true", help="print one JSON object instead of tables")

@@ -12,7 +12,7 @@ import numpy as np
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import fit_indices
-from surrogate.calibration.index_prediction import predict_targets
+from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
 from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, Target, facility_procedures
 
 
@@ -60,14 +60,14 @@ def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: 
     return pairs
 
 
-def held_out_rows(ship: Ship, fitted: Sequence[Target], held: Target, prior: CaptivePrior, *, n_samples: int = 200,
+def held_out_rows(ship: Ship, fitted: Sequence[Target], held: Target, prior: CaptivePrior, *, n_samples: int = BAND_SAMPLES,
                   seed: int = 1, turns: str = "calibrated", **fit_options) -> list[dict]:
     """``held`` predicted by a fit to ``fitted`` (:func:`predict_targets`'s rows; ``turns``: :data:`TURN_TREATMENTS`)."""
     return [r for fit, predicted in _fits(ship, fitted, prior, [held], turns, fit_options)
             for r in predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed).rows]
 
 
-def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, n_samples: int = 200,
+def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, n_samples: int = BAND_SAMPLES,
                   seed: int = 1, progress=None, turns: str = "calibrated", **fit_options) -> list[dict]:
     """Each run predicted by a fit to all the others (its facility's procedure and the discrepancy
     from those others too); one row per held-out index (:func:`predict_targets`'s rows). ``turns``: how a held-out
@@ -82,7 +82,7 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
     return rows
 
 
-def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict, *, n_samples: int = 200,
+def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict, *, n_samples: int = BAND_SAMPLES,
                          seed: int = 1, progress=None) -> tuple[list[dict], dict]:
     """Leave-one-run-out with the choice among ``candidates`` (``{name: options}``, each :func:`leave_one_out`'s
     keyword arguments, ``prior`` included) made inside each fold: the candidate with the lowest mean interval score
@@ -108,7 +108,7 @@ def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict
 
 
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",
-                      predict_facility: str = "MARIN", n_samples: int = 200, seed: int = 1,
+                      predict_facility: str = "MARIN", n_samples: int = BAND_SAMPLES, seed: int = 1,
                       unmeasured: str = "published", turns: str = "calibrated", steering: str = "fitted",
                       **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of

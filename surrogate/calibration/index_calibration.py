@@ -25,7 +25,7 @@ from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
 from surrogate.calibration.index_fit import FITTED, NU0, IndexFit, fit_indices
-from surrogate.calibration.index_prediction import predict_targets
+from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
 from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, target_of
 
 DEFAULT_PRIOR_SCALE = 2.5
@@ -34,10 +34,12 @@ holds the regressions' noise only, not how far a free-running model is from the 
 interval score of leave-one-run-out cross-validation over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py), mean
 of band seeds 1 / 2 / 3, with calibrate's other defaults (each run's course and approach helm, per-kind turns, the
 discrepancy prior at the published figures read as 95 %,
-:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`): 3.01 at 2.5 with Student-t residuals
-(:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 3.14 at 3, 3.19 at 2; Gaussian residuals 3.05 at 2.5, 3.06
-at 3, 3.27 at 2. At 2.5 the held-out overshoots are 0.38 / 0.52 deg off (0.39 / 0.52 at 2, 0.37 / 0.53 at 3;
-Gaussian at 2.5 0.39 / 0.48), their bands' median half-width 2.5-2.7x that. Before the 95 % reading (the ± a
+:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`; 1000 draws a band,
+:data:`~surrogate.calibration.index_prediction.BAND_SAMPLES`): 2.83 at 2.5 with Student-t residuals
+(:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 3.03 at 3, 3.08 at 2; Gaussian residuals 2.89 at 2.5, 2.90
+at 3, 3.14 at 2 (with 200 draws 3.01, 3.14, 3.19; 3.05, 3.06, 3.27). At 2.5 the held-out overshoots are 0.38 / 0.52
+deg off (0.39 / 0.52 at 2, 0.37 / 0.53 at 3; Gaussian at 2.5 0.39 / 0.48), their bands' median half-width 2.7-2.8x
+that. Before the 95 % reading (the ± a
 standard deviation) it was chosen the same way: 3.87 at 2.5 with Student-t residuals, 4.12 at 3, 4.63 at 2. Issue 15
 chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1)."""
 
@@ -176,7 +178,7 @@ def check_run_lists(fit_runs: Sequence[str], predict_runs: Sequence[str] = ()) -
 
 def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] = (), *, ship: Ship,
                           folders=None, prior="hmri", prior_scale: float = DEFAULT_PRIOR_SCALE, out=None,
-                          seed: int = 1, n_samples: int = 200, asymmetry: Sequence[str] = (),
+                          seed: int = 1, n_samples: int = BAND_SAMPLES, asymmetry: Sequence[str] = (),
                           fit_options: dict | None = None, unmeasured: str = "published",
                           turns: str = DEFAULT_TURNS) -> dict:
     """Fit ``fit_runs`` (names or files, :func:`mmg.io.runs.find_run`), predict ``predict_runs``

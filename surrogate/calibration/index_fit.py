@@ -86,9 +86,10 @@ diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2, 4) predic
 better still (0.64-0.68 deg) but widen the bands. At calibrate's prior scale 2.5, 3.70 / 3.97 / 3.94 against 4.08 /
 4.61 / 4.76 Gaussian, second overshoots 0.61 against 0.70 deg. With the discrepancy prior at the published figures
 read as 95 % (:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`, the default since) the margin is small:
-3.29 / 2.82 / 2.93 against 3.08 / 3.06 / 3.01 Gaussian (mean 3.01 against 3.05), first overshoots 0.38 against
-0.39 deg, second 0.52 against 0.48; kept on that mean, a margin within the band seeds' spread (a nested
-leave-one-run-out at seed 1 chose Gaussian residuals at prior scale 3 in 10 of 13 folds; benchmarks/README.md)."""
+with 1000 draws a band 2.94 / 2.73 / 2.81 against 2.92 / 2.87 / 2.88 Gaussian (mean 2.83 against 2.89; with 200
+draws 3.01 against 3.05), first overshoots 0.38 against 0.39 deg, second 0.52 against 0.48; kept on that mean (a
+nested leave-one-run-out with 200 draws chose Gaussian residuals at prior scale 3 in 10 of 13 folds;
+benchmarks/README.md)."""
 
 
 @dataclass

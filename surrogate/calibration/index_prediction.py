@@ -39,6 +39,14 @@ class IndexPrediction:
         return pd.DataFrame(self.rows)
 
 
+BAND_SAMPLES = 1000
+"""Posterior draws per predicted run for its band (``predict_targets``, calibrate's ``--samples``). The band's ends
+are the 2.5 % and 97.5 % quantiles of the draws, parameter plus a Student-t discrepancy of few degrees of freedom:
+from n draws each end is off by about sqrt(p (1 - p) / n) / f(q), 0.19 standard deviations of a normal at n = 200,
+0.085 at 1000, and a t's tail more. With 1000 the held-out interval score of calibrate's default (leave-one-run-out
+over the 13 MARIN and HSVA runs, benchmarks/holdout_cv.py) is 2.94 / 2.73 / 2.81 at band seeds 1 / 2 / 3 against
+3.29 / 2.82 / 2.93 with 200, the six candidates' seed-to-seed spread at most 0.21 against 0.72; a calibrate of 12 runs
+takes 13.5 s against 10.9 s."""
 UNMEASURED_RULES = ("published", "ratio", "zero")
 """What discrepancy an index kind gets that no fitted run measured (:func:`unmeasured_discrepancy`)."""
 
@@ -78,7 +86,7 @@ def _fit_discrepancy(fit: IndexFit, kinds, discrepancy, dof, unmeasured: str):
 
 
 def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target], *, prior: CaptivePrior | None = None,
-                    procedures: dict | None = None, n_samples: int = 200, seed: int = 1, level: float = 0.95,
+                    procedures: dict | None = None, n_samples: int = BAND_SAMPLES, seed: int = 1, level: float = 0.95,
                     discrepancy: dict | None = None, dof: dict | None = None,
                     unmeasured: str = "published") -> IndexPrediction:
     """Predict ``targets`` with a fit's posterior (or, with ``fit=None``, a ``prior`` as it is), its

@@ -40,9 +40,10 @@ COVERAGE_FACTOR = 2.0
 """What the published ± is read as: an expanded uncertainty U = k u at about 95 % with coverage factor k = 2, the
 way towing-tank results are stated (ITTC 7.5-02-01-01, after the ISO GUM). Leave-one-run-out over the 13 MARIN and
 HSVA runs supports it against the other reading (the ± a standard deviation, k = 1; benchmarks/holdout_cv.py
-``@dprior2``): with calibrate's defaults, interval score 3.29 / 2.82 / 2.93 at band seeds 1 / 2 / 3 against 3.70 /
-3.97 / 3.94, overshoots 0.38 / 0.52 deg off against 0.39 / 0.61, and a nested selection between the two chose it in 11
-of 13 folds (the README's cross-validation)."""
+``@dprior2``): with calibrate's defaults, interval score 2.94 / 2.73 / 2.81 at band seeds 1 / 2 / 3 against 3.91 /
+3.90 / 3.94 (200 draws a band: 3.29 / 2.82 / 2.93 against 3.70 / 3.97 / 3.94), overshoots 0.38 / 0.52 deg off against
+0.39 / 0.61, bands 2.7-2.8x that against 3.3-3.4x, and a nested selection between the two chose it in 11 of 13 folds
+(the README's cross-validation)."""
 STANDARD_UNCERTAINTY = {kind: u / COVERAGE_FACTOR for kind, u in PUBLISHED_UNCERTAINTY.items()}
 """The standard uncertainty u = U / k of the published figures (deg, Lpp): the scale of the model-form discrepancy's
 prior (:mod:`surrogate.calibration.index_fit`), of an index kind no fitted run measured
