@@ -7,6 +7,7 @@ from dataclasses import dataclass, field, replace
 from mmg.environment import Environment
 from mmg.tank.virtual_tank import MeasurementModel
 from reports.vocabulary import TURNING_35, ZIGZAG_20
+from surrogate.calibration.index_prediction import BAND_SAMPLES
 from uq.sobol.failures import DEFAULT_MAX_FAILED
 
 QUICK_PARAMETERS = ("Y_v", "Y_r", "N_v", "N_r", "a_H", "x_H", "t_R", "l_R", "f_alpha", "epsilon",
@@ -49,7 +50,9 @@ class ReportConfig:
     chunk_size: int = 2048
     max_failed: float = DEFAULT_MAX_FAILED
     top_k: int = 5
-    holdout_samples: int = 100
+    holdout_samples: int = BAND_SAMPLES
+    """Posterior draws per band of validation.md's held-out predictions and facility transfer: calibrate's
+    (:data:`surrogate.calibration.index_prediction.BAND_SAMPLES`; the quick budget takes 100)."""
     environment: Environment = Environment()
     """The stated environment every campaign and nominal run of the job runs in (default calm deep water)."""
     environment_n: int = 256
@@ -70,7 +73,7 @@ class ReportConfig:
             posterior_sobol_n=32, posterior_manoeuvres=(TURNING_35,), mc_n=128, mc_times=60,
             svm={"C": 1.0, "epsilon": 0.005, "n_bootstrap": 8}, tune_svm=False,
             ann={"n_members": 3, "max_epochs": 15, "grid_points": 11}, chunk_size=512, environment_n=48,
-            facility_transfer=False), **changes)
+            holdout_samples=100, facility_transfer=False), **changes)
 
     def measurement(self) -> MeasurementModel:
         return MeasurementModel(relative=self.noise_relative, absolute=self.noise_absolute, discrepancy=self.discrepancy)
