@@ -30,6 +30,7 @@ from reports.holdout import validation_section
 from reports.manoeuvre_plots import TRACK_POINTS, clip_to_turn
 from reports.markdown import code, fixed, image, table, write_csv, write_text
 from reports.vocabulary import COLORS, MEASURED_RUN, METHOD_NAMES, TURNING_35, VALIDATION_RUNS, ZIGZAG_20
+from surrogate.calibration.index_targets import KIND_UNITS, PUBLISHED_UNCERTAINTY
 
 NAME = "validation"
 RUN_TEXT = {"tc_-35": "35 deg turn to starboard", "tc_35": "35 deg turn to port",
@@ -44,7 +45,7 @@ MARIN_RESOLUTION = ("The MARIN files give 3 significant digits (positions to 1-1
 MARIN_IMO_RUNS = {"starboard": {"turning": "tc_-35", "zigzag_20": "zz_-20"}, "port": {"turning": "tc_35", "zigzag_20": "zz_20"}}
 """The MARIN runs the IMO criteria read, by side (SIMMAN's rudder sign is the opposite of MMG's)."""
 DRAWN_TURN_DEG = 360.0
-LIMITS = {"Lpp": 0.1, "deg": 1.0}
+LIMITS = {KIND_UNITS[kind]: u for kind, u in PUBLISHED_UNCERTAINTY.items()}
 """Published experiment uncertainty (REFERENCE §3): about +-0.1 Lpp on advance and TD, +-1 deg on overshoots."""
 
 

@@ -38,7 +38,6 @@ def _calibrate_indices(args) -> int:
     from reports.calibration_summary import format_index_calibration
     from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE, DEFAULT_TURNS, run_index_calibration
     from surrogate.calibration.index_fit import RUN_STEERING
-    from surrogate.calibration.index_prediction import BAND_SAMPLES
 
     given = [option for option, value in (("--parameters", args.parameters), ("--prior-std", args.prior_std))
              if value is not None]
@@ -61,12 +60,17 @@ def _calibrate_indices(args) -> int:
         report = run_index_calibration(
             fit, predict, ship=mmg.load_ship(args.ship), folders=args.free_running,
             prior=args.prior or "hmri", prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
-            out=args.out, seed=args.seed, n_samples=BAND_SAMPLES if args.samples is None else args.samples, asymmetry=asymmetry, fit_options=steering,
+            out=args.out, seed=args.seed, asymmetry=asymmetry, fit_options=steering, **_samples(args),
             unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS)
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_index_calibration(report))
     return 0
+
+
+def _samples(args) -> dict:
+    """``--samples`` as the methods' ``n_samples``, given only when set: each method keeps its own default."""
+    return {} if args.samples is None else {"n_samples": args.samples}
 
 
 def _residual_dof(text: str) -> float | None:
@@ -113,8 +117,7 @@ def _calibrate_replay(args) -> int:
     try:
         report = run_calibration(folder, fit, predict,
                                  parameters=_names(args.parameters) if args.parameters else None, out=args.out,
-                                 seed=args.seed, ship=args.ship, prior_std=args.prior_std,
-                                 **({} if args.samples is None else {"n_samples": args.samples}))
+                                 seed=args.seed, ship=args.ship, prior_std=args.prior_std, **_samples(args))
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_report(report))
@@ -159,9 +162,9 @@ def add_calibrate_parser(sub) -> None:
                           "chose; delta_0 needs --no-neutral-helm)")
     cal.add_argument("--unmeasured", choices=("published", "ratio", "zero"), default=None,
                      help="indices: the model-form discrepancy of an index kind no fitted run measured: published "
-                          "(default: the published experiment uncertainty read as 95 %, 0.5 deg and 0.05 Lpp, 2 degrees of "
-                          "freedom), ratio (the measured "
-                          "kinds' discrepancy relative to theirs), zero (parameter band only)")
+                          "(default: the published experiment uncertainty read as 95 %, 0.5 deg and 0.05 Lpp, 2 "
+                          "degrees of freedom), ratio (the measured kinds' discrepancy relative to theirs), zero "
+                          "(parameter band only)")
     cal.add_argument("--turns", choices=("turn-neutral", "calibrated"), default=None,
                      help="indices: which set predicts turning circles: turn-neutral (default, chosen by leave-one-run-"
                           "out), a second fit of the same runs in which only the directions that leave the 35 deg "

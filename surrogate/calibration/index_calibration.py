@@ -26,7 +26,7 @@ from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
 from surrogate.calibration.index_fit import FITTED, NU0, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
-from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, target_of
+from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, target_of
 
 DEFAULT_PRIOR_SCALE = 2.5
 """The captive prior's standard deviations are multiplied by this before the fit: the HMRI least-squares covariance
@@ -119,7 +119,7 @@ def discrepancy_prior(fit: IndexFit) -> dict:
     """What the fit's discrepancy was pooled with (:mod:`surrogate.calibration.index_fit`): the prior std per kind,
     its pseudo-observations and where the std comes from."""
     scale = float(fit.options.get("discrepancy_prior_scale", 1.0))
-    return {"std": {k: scale * STANDARD_UNCERTAINTY[k] for k in fit.discrepancy},
+    return {"std": dict(fit.discrepancy_prior),
             "pseudo_observations": NU0,
             "rule": (f"{scale:g} x " if scale != 1.0 else "") + "the standard uncertainty of the published experiments "
                     f"(+-{PUBLISHED_UNCERTAINTY['os1']:g} deg, +-{PUBLISHED_UNCERTAINTY['advance']:g} Lpp read as "

@@ -119,6 +119,8 @@ class IndexFit:
     """The fit's other options (kind weights, turn-neutral, discrepancy scaling), as given."""
     size_reference: dict = field(default_factory=dict)
     """Each kind's mean size (:func:`index_sizes` of the prior's indices), the discrepancy scaling's reference."""
+    discrepancy_prior: dict = field(default_factory=dict)
+    """Each kind's discrepancy prior std, which ``NU0`` pseudo-observations pooled with the residuals."""
     residual_weights: np.ndarray | None = None
     """Each fitted index's Student-t weight (nu + 1) / (nu + t^2) in the last pass, in the order of ``residuals``
     (all 1 with Gaussian residuals): below 1, the fit counted that index less than an ordinary one."""
@@ -257,7 +259,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     cov = L @ cov_z @ L.T
     return IndexFit(prior, mean, cov, z, V, lam, disc, dof, procedures or {}, targets, e, loo, whitening=L,
                     fitted_covariance_z=Ck, left_out=left_out, notes=notes, steering=steering, options=options,
-                    size_reference=size_ref, residual_weights=u)
+                    size_reference=size_ref, discrepancy_prior=disc_prior, residual_weights=u)
 
 
 def index_sizes(values: np.ndarray, kinds) -> np.ndarray:
