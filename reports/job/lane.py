@@ -1,18 +1,18 @@
-"""The job's second lane: the stages that read no campaign, and the validation report, in a process of their own.
+"""The job's second lane: the stages that read no campaign, and four of the reports, in a process of their own.
 
-After the Sobol studies the job has one process's work left at a time: the Monte Carlo stages are short, and the held-out
-predictions, the captive-test design, the environment study and the seven reports run one after the other. On two
-cores the second one idles meanwhile. So the local job hands these to a second lane:
+The identifiers fit on two threads, and after the SVM only the ANN's is busy; after the Sobol studies the Monte Carlo
+stages are short and the reports are written one after another. On two cores the second one would idle meanwhile.
+So the local job hands these to a second lane, in this order:
 
-1. the held-out predictions and the captive prior on the measured runs (:func:`held_out`),
-2. the captive-test design and the environment study, and their reports (:func:`design_reports`),
-3. the validation report, once the least-squares Monte Carlo and the held-out predictions are there
-   (:func:`write_validation`).
+1. as soon as the least-squares set is there: the held-out predictions and the captive prior on the measured runs
+   (:func:`held_out`), then the captive-test design and the environment study (:func:`design_and_environment`);
+2. after the Sobol studies: sensitivity.md (:func:`write_report`), beside the Monte Carlo stages;
+3. after the Monte Carlo stages: validation.md (:func:`write_validation`), design.md and environment.md
+   (:func:`design_reports`) and identification.md, while the main process writes bands.md and zigzag_growth.md.
 
-The main process runs the Monte Carlo stages and writes the other four reports meanwhile. Each task is a function of its
-arguments alone (every random step seeded from the config), so a task gives the same numbers wherever it runs. The
-lane is a forkserver worker like the campaign pool's (:mod:`uq.campaign.workers`): it leaves SIGINT and SIGTERM to the
-main process, is killed with it on an error, and exits when it is gone. With one worker (``--workers 1``: this process
+Each task is a function of its arguments alone (every random step seeded from the config), so a task gives the same
+numbers wherever it runs. The lane is a forkserver worker like the campaign pool's (:mod:`uq.campaign.workers`): it
+leaves SIGINT and SIGTERM to the main process, is killed with it on an error, and exits when it is gone. With one worker (``--workers 1``: this process
 only) or a Dask scheduler, or on one core, the lane is this process: each task runs when it is handed over, in the same
 order.
 """
@@ -28,8 +28,9 @@ from uq.campaign.executors import Executor
 from uq.campaign.workers import available_cores
 
 
-LANE_NOTE = ("; the held-out predictions, the captive-test design, the environment study and their reports, and the "
-             "validation report in a second process beside the Monte Carlo stages and the other reports")
+LANE_NOTE = ("; the held-out predictions, the captive-test design and the environment study in a second process beside "
+             "the SVM and ANN fits, and there too the sensitivity, validation, design, environment and identification "
+             "reports beside the Monte Carlo stages and the other reports")
 """What the run's footer adds to the executor where the lane is a process of its own."""
 
 
@@ -70,16 +71,14 @@ def design_and_environment(lsq: Identified, box, config: ReportConfig):
     return design, env, {"design": design_s, "environment": env_s}
 
 
-def design_reports(lsq: Identified, box, config: ReportConfig, results, out: Path):
-    """:func:`design_and_environment`, then design.md and environment.md from them into ``out``
-    (:func:`reports.captive_design.write`, :func:`reports.environment.write`: they read those studies and the run's
-    provenance alone, so ``results`` may be the job's before its campaigns). Returns the studies, their wall times [s]
-    and ``{report: (files, headline)}``."""
+def design_reports(results, out: Path):
+    """design.md and environment.md into ``out`` (:func:`reports.captive_design.write`, :func:`reports.environment.write`)
+    from ``results``' design and environment studies (:func:`design_and_environment`): they read those studies and the
+    run's provenance alone, so ``results`` may be the job's before its campaigns. Returns ``{report: (files,
+    headline)}``."""
     from reports import captive_design, environment
 
-    results.design, results.environment, seconds = design_and_environment(lsq, box, config)
-    written = {"captive_design": captive_design.write(results, out), "environment": environment.write(results, out)}
-    return results.design, results.environment, seconds, written
+    return {"captive_design": captive_design.write(results, out), "environment": environment.write(results, out)}
 
 
 def write_validation(results, out: Path):
@@ -87,3 +86,10 @@ def write_validation(results, out: Path):
     from reports import validation
 
     return validation.write(results, out)
+
+
+def write_report(name: str, results, out: Path):
+    """One report of :mod:`reports` (its module ``name``'s ``write``) into ``out``: ``(files, headline)``."""
+    import importlib
+
+    return importlib.import_module(f"reports.{name}").write(results, out)

@@ -94,3 +94,19 @@ def for_validation(results: JobResults) -> JobResults:
     return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={},
                    mc_turning={k: v for k, v in results.mc_turning.items() if k == "lsq"},
                    mc_zigzag={k: v for k, v in results.mc_zigzag.items() if k == (ZIGZAG_20, "lsq")})
+
+
+def for_design(results: JobResults) -> JobResults:
+    """``results`` without its campaigns: what design.md and environment.md read (their studies and the run's
+    provenance), as the job's second lane is sent them."""
+    from dataclasses import replace
+
+    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={}, mc_turning={}, mc_zigzag={})
+
+
+def without_sobol(results: JobResults) -> JobResults:
+    """``results`` without the Sobol studies (identification.md reads the identified sets, their nominal runs and the
+    Monte Carlo ones): what the job's second lane is sent."""
+    from dataclasses import replace
+
+    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={})

@@ -9,20 +9,26 @@ Stages (each printed to stderr as ``[k/n] ...``, campaigns with their own progre
 
 1. inputs: captive frame (read and checked against the schema before anything else runs),
    the MARIN runs (:mod:`reports.job.inputs`);
-2. identification: the three identifiers on the same frame, timed (:mod:`reports.job.identifiers`);
-3. Sobol sensitivity of the 35 deg turn and the 10/10 and 20/20 zig-zags over a box of
+2. identification: the three identifiers on the same frame, side by side on two threads
+   (:mod:`reports.job.identifiers`); least squares first, a fraction of a second;
+3. handed to a second process as soon as the least-squares set is there, beside the SVM and the ANN still fitting
+   (:mod:`reports.job.lane`; this process with ``workers=1`` or a scheduler): the held-out predictions of the
+   measured runs, the captive-test design and the environment study;
+4. the model form of each identified set, from its residuals on the measured runs (:mod:`reports.job.model_form`);
+5. Sobol sensitivity of the 35 deg turn and the 10/10 and 20/20 zig-zags over a box of
    +-``spread`` around the least-squares set ("which coefficients dominate if each is uncertain
    by that much"), and over the least-squares posterior ("which matter given our captive data");
-4. nominal runs of every identified set (and the truth) for the validation against MARIN;
-5. handed to a second process (:mod:`reports.job.lane`; this process with ``workers=1`` or a scheduler): the held-out
-   predictions of the measured runs, the captive-test design and the environment study;
-6. Monte Carlo, beside them: the turn per identifier (its own uncertainty and its model form, from its residuals on
-   the measured runs: :mod:`reports.job.model_form`), the zig-zags over the box (parameter only) and the
-   least-squares posterior with its model form (3 and 6: :mod:`reports.job.simulations`);
-7. the reports (:mod:`reports.sensitivity`, :mod:`~reports.bands`, :mod:`~reports.identification`,
-   :mod:`~reports.zigzag_growth`; in the second process, beside them, :mod:`~reports.validation`,
-   :mod:`~reports.captive_design` and :mod:`~reports.environment`) and the index ``README.md``
-   (:mod:`reports.job.index_page`).
+6. nominal runs of every identified set (and the truth) for the validation against MARIN; sensitivity.md to the
+   second process, which writes it beside the Monte Carlo stages;
+7. Monte Carlo: the turn per identifier (its own uncertainty and its model form), the zig-zags over the box (parameter
+   only) and the least-squares posterior with its model form (5 and 7: :mod:`reports.job.simulations`), each in a
+   chunk per worker;
+8. the other reports: :mod:`~reports.bands` and :mod:`~reports.zigzag_growth` here, :mod:`~reports.validation`,
+   :mod:`~reports.captive_design`, :mod:`~reports.environment` and :mod:`~reports.identification` in the second
+   process beside them; then the index ``README.md`` (:mod:`reports.job.index_page`).
+
+Every report reads the job's results alone and every study is seeded from the config, so where and in which order
+each runs changes no number (the footers' "wall times so far" list the stages done when each was written).
 """
 
 from __future__ import annotations
@@ -30,17 +36,19 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import mmg
 from mmg.manoeuvres.studies import UQ_STUDIES, study
 from mmg.simulation.numba_backend import prepare_kernel_in_background
 from reports.job.config import ReportConfig
-from reports.job.identifiers import identify_all
+from reports.job.identifiers import Identification
 from reports.job.index_page import write_index
 from reports.job.inputs import Inputs, read_inputs
-from reports.job.lane import LANE_NOTE, design_reports, held_out, second_lane, write_validation
-from reports.job.results import Identified, JobResults, for_validation
+from reports.job.lane import (LANE_NOTE, design_and_environment, design_reports, held_out, second_lane, write_report,
+                              write_validation)
+from reports.job.results import Identified, JobResults, for_design, for_validation, without_sobol
 from reports.job.simulations import imo_trials, montecarlo_studies, nominal_runs, sobol_studies
 from reports.job.stages import Stages
 from reports.provenance import Provenance
@@ -60,8 +68,8 @@ def _identification_sizes(provenance: Provenance, inputs: Inputs, identified: di
     provenance.samples["ANN ensemble"] = f"{ann_est.n_members} members, hidden {tuple(ann_est.hidden)}, at most {ann_est.max_epochs} epochs"
 
 
-def _campaign_sizes(provenance: Provenance, config: ReportConfig, box, sobol: dict, posterior: dict) -> None:
-    """The Sobol and Monte Carlo sample sizes, for the footers and the index."""
+def _sobol_sizes(provenance: Provenance, config: ReportConfig, box, sobol: dict, posterior: dict) -> None:
+    """The Sobol sample sizes, for the footers and the index."""
     provenance.samples["Sobol, box"] = (
         f"N = {config.sobol_n} base points, D = {box.dimension} coefficients ({box.description}), "
         f"{sobol[TURNING_35].attrs['n_runs']} runs per manoeuvre with the group design; "
@@ -71,6 +79,10 @@ def _campaign_sizes(provenance: Provenance, config: ReportConfig, box, sobol: di
         provenance.samples["Sobol, least-squares posterior"] = (
             f"N = {config.posterior_sobol_n}, D = {any_ds.attrs['dimension']}, {any_ds.attrs['n_runs']} runs per manoeuvre "
             f"({', '.join(study(k).label for k in posterior)}), and again with the groups' Cholesky order reversed")
+
+
+def _montecarlo_sizes(provenance: Provenance, config: ReportConfig) -> None:
+    """The Monte Carlo sample sizes, for the footers and the index."""
     provenance.samples["Monte Carlo"] = (f"{config.mc_n} samples per space, {config.mc_times} time points; "
                                          "ensembles (SVM bootstrap, ANN members) are drawn with replacement")
 
@@ -78,7 +90,8 @@ def _campaign_sizes(provenance: Provenance, config: ReportConfig, box, sobol: di
 def _campaigns(identified: dict[str, Identified], box, config: ReportConfig, stage: Stages, provenance: Provenance,
                workers, scheduler, progress: bool, model_forms: dict, between=None) -> dict:
     """Sobol and Monte Carlo on one executor: a Dask one with a scheduler; with one worker and none, this process.
-    ``between()``: called after the Sobol studies, before the Monte Carlo ones.
+    ``between(done)``: called after the Sobol studies, before the Monte Carlo ones, with their results (``done``: the
+    :class:`JobResults` fields they fill).
 
     The campaigns keep their chunks in memory (no chunk files to resume from) and start without the resource probe:
     the budget fixes their sizes (the largest, 41 984 runs, takes seconds and under 1 GiB), so a killed job is run
@@ -91,12 +104,17 @@ def _campaigns(identified: dict[str, Identified], box, config: ReportConfig, sta
                       environment=config.environment)
         lsq = identified["lsq"]
         sobol, posterior, posterior_note, reversed_ = sobol_studies(lsq.ship, box, lsq, config, stage, common)
+        _sobol_sizes(provenance, config, box, sobol, posterior)
+        done = dict(sobol=sobol, posterior_sobol=posterior, posterior_note=posterior_note,
+                    posterior_sobol_reversed=reversed_)
         if between is not None:
-            between()
+            between(done)
+        # each Monte Carlo in a chunk per worker (a campaign's numbers do not depend on its chunks)
+        per_worker = -(-config.mc_n // max(1, ex.workers or 1))
+        common["options"] = replace(common["options"], chunk_size=min(config.chunk_size, per_worker))
         mc_turning, mc_notes, mc_zigzag = montecarlo_studies(identified, box, config, stage, common, model_forms)
-    _campaign_sizes(provenance, config, box, sobol, posterior)
-    return dict(sobol=sobol, posterior_sobol=posterior, posterior_note=posterior_note, mc_turning=mc_turning,
-                mc_turning_notes=mc_notes, mc_zigzag=mc_zigzag, posterior_sobol_reversed=reversed_)
+    _montecarlo_sizes(provenance, config)
+    return done | dict(mc_turning=mc_turning, mc_turning_notes=mc_notes, mc_zigzag=mc_zigzag)
 
 
 def _run_folders(free_running) -> list[Path] | None:
@@ -157,39 +175,41 @@ def run_report(
 
         start_forkserver()
     threading.Thread(target=_import_sampling, daemon=True).start()
-    identified = identify_all(inputs, config, stage, progress)
-    if compiling is not None:
-        compiling.wait()
-    lsq = identified["lsq"]
-    box = ParameterSpace.from_spread(lsq.ship.coefficients, config.spread, names=config.sobol_parameters)
-    _identification_sizes(provenance, inputs, identified, config)
-    model_forms = _model_forms(identified, free_running, stage, config.model_form)
-    sources = ({"truth": inputs.truth} if inputs.truth is not None else {}) | {m: identified[m].ship for m in METHODS}
     side = {}
-    with second_lane(workers, scheduler) as lane:
+    # while the SVM and the ANN fit on their threads, the lane takes what needs only the least-squares set: the
+    # held-out predictions, then the design and environment studies (the ANN's thread alone leaves a core free)
+    with Identification(inputs, config, stage, progress) as identification, second_lane(workers, scheduler) as lane:
+        lsq = identification.identified("lsq")
+        if compiling is not None:
+            compiling.wait()
+        box = ParameterSpace.from_spread(lsq.ship.coefficients, config.spread, names=config.sobol_parameters)
+        local = lane.kind == "local"
+        beside = " (in a second process)" if local else ""
+        stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
+        side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running),
+                                   what="the job's held-out predictions")
+        stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
+        stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
+        side["studies"] = lane.submit(design_and_environment, lsq, box, config,
+                                      what="the job's captive-test design and environment study")
+        identified = identification.all()
+        _identification_sizes(provenance, inputs, identified, config)
+        model_forms = _model_forms(identified, free_running, stage, config.model_form)
+        sources = ({"truth": inputs.truth} if inputs.truth is not None else {}) | {m: identified[m].ship for m in METHODS}
 
-        def hand_over():
-            """The nominal runs here; the held-out, design and environment stages to the lane (beside the Monte Carlo
-            stages and the first reports)."""
+        def nominal(sobol: dict):
+            """After the Sobol studies, before the Monte Carlo ones: the nominal runs; sensitivity.md to the lane (it
+            reads the Sobol studies alone)."""
             with stage("nominal runs of every coefficient set (validation, IMO)", "nominal runs"):
                 side["nominal"], side["imo"] = nominal_runs(sources), imo_trials(sources)
-            local = lane.kind == "local"
-            beside = " (in a second process)" if local else ""
             provenance.executor += LANE_NOTE if local else ""
-            stage.announce(f"held-out prediction of the measured free-running runs (index calibration){beside}")
-            side["held"] = lane.submit(held_out, lsq, config, _run_folders(free_running),
-                                       what="the job's held-out predictions")
-            stage.announce(f"captive-test design: the fewest conditions for the paper plan's bands{beside}")
-            stage.announce(f"shallow water and wind: TD against h/T with its band, the drift in a beam wind{beside}")
-            before_campaigns = JobResults(config, provenance, inputs, identified, box, sobol={}, posterior_sobol={},
-                                          posterior_note="", mc_turning={}, mc_turning_notes={}, mc_zigzag={},
-                                          sources=list(sources), nominal=side["nominal"], model_forms=model_forms,
-                                          imo=side["imo"])
-            side["design"] = lane.submit(design_reports, lsq, box, config, before_campaigns, out,
-                                         what="the job's captive-test design and environment study")
+            so_far = JobResults(config, provenance, inputs, identified, box, mc_turning={}, mc_turning_notes={},
+                                mc_zigzag={}, sources=list(sources), nominal=side["nominal"], model_forms=model_forms,
+                                imo=side["imo"], **sobol)
+            side["sensitivity"] = lane.submit(write_report, "sensitivity", so_far, out, what="the job's sensitivity report")
 
         campaigns = _campaigns(identified, box, config, stage, provenance, workers, scheduler, progress, model_forms,
-                               between=hand_over)
+                               between=nominal)
         results = JobResults(config, provenance, inputs, identified, box, sources=list(sources),
                              nominal=side["nominal"], model_forms=model_forms, imo=side["imo"], **campaigns)
         with stage(f"writing the reports into {out}", "reports"):
@@ -219,23 +239,26 @@ REPORTS = ("sensitivity", "bands", "identification", "zigzag_growth", "validatio
 def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) -> dict[str, tuple[list[Path], str]]:
     """The seven reports: ``{name: (files, headline)}``, in :data:`REPORTS`' order.
 
-    ``side``: the futures of the lane's studies (:func:`run_report`), which fill ``results`` as each is needed: the
-    reports that read none of them first; validation.md in the ``lane`` (:func:`reports.job.lane.second_lane`) once
-    the held-out predictions are in (it reads the least-squares Monte Carlo and those, as the bands and zig-zag growth
-    reports written here meanwhile do); design.md and environment.md come from the lane with their studies."""
+    ``side``: the futures of the lane's studies and of sensitivity.md (:func:`run_report`). The lane
+    (:func:`reports.job.lane.second_lane`) writes validation.md, design.md and environment.md (their studies are in by
+    now: the lane ran them while the identifiers fitted) and identification.md, this process bands.md and
+    zigzag_growth.md meanwhile; every report reads ``results`` alone, so each gives the same file wherever it is
+    written."""
     import importlib
 
-    modules = {name: importlib.import_module(f"reports.{name}") for name in REPORTS}
-    written = {name: modules[name].write(results, out) for name in ("sensitivity", "identification")}
     results.holdout, results.captive_comparison, seconds = side["held"].result()
     results.provenance.wall_times.update(seconds)
-    validation = lane.submit(write_validation, for_validation(results), out, what="the job's validation report")
-    for name in ("bands", "zigzag_growth"):
-        written[name] = modules[name].write(results, out)
-    results.design, results.environment, seconds, by_lane = side["design"].result()
+    results.design, results.environment, seconds = side["studies"].result()
     results.provenance.wall_times.update(seconds)
-    written |= by_lane
-    written["validation"] = validation.result()
+    by_lane = {"validation": lane.submit(write_validation, for_validation(results), out, what="the job's validation report"),
+               "design": lane.submit(design_reports, for_design(results), out, what="the job's design and environment reports"),
+               "identification": lane.submit(write_report, "identification", without_sobol(results), out,
+                                             what="the job's identification report")}
+    modules = {name: importlib.import_module(f"reports.{name}") for name in REPORTS}
+    written = {name: modules[name].write(results, out) for name in ("bands", "zigzag_growth")}
+    written["sensitivity"] = side["sensitivity"].result()
+    written |= by_lane.pop("design").result()
+    written |= {name: future.result() for name, future in by_lane.items()}
     return {modules[name].NAME: written[name] for name in REPORTS}
 
 

@@ -22,10 +22,33 @@ def test_each_fit_keeps_its_own_warnings(monkeypatch):
     with identifiers._warnings_by_fit(), ThreadPoolExecutor(2) as pool:
         fits = [pool.submit(identifiers._fit, m, None, None) for m in ("svm", "ann")]
         results = [f.result() for f in fits]
-    for method, (est, caught, cpu) in zip(("svm", "ann"), results):
-        assert est == method and cpu >= 0.0
+    for method, (est, caught, cpu, ended) in zip(("svm", "ann"), results):
+        assert est == method and cpu >= 0.0 and ended > 0.0
         assert caught == [f"{method} note"] + [f"RuntimeWarning: {method} warning {k}" for k in range(3)]
     with warnings.catch_warnings(record=True) as after:  # the filters and the display are the caller's again
         warnings.simplefilter("always")
         warnings.warn("outside", UserWarning)
     assert [str(w.message) for w in after] == ["outside"]
+
+
+def test_a_warning_from_outside_the_fits_is_shown_while_they_run(monkeypatch):
+    # the job's campaigns run on the main thread beside the fits: their warnings reach the display, not a fit's list
+    shown = []
+    monkeypatch.setattr(warnings, "showwarning", lambda message, category, *args, **kw: shown.append(str(message)))
+    started, release = threading.Event(), threading.Event()
+
+    def fake(method, frame, config):
+        started.set()
+        release.wait(timeout=10)
+        warnings.warn(f"{method} warning", RuntimeWarning)
+        return method, []
+
+    monkeypatch.setattr(identifiers, "identify_method", fake)
+    with identifiers._warnings_by_fit(), ThreadPoolExecutor(1) as pool:
+        fit = pool.submit(identifiers._fit, "ann", None, None)
+        started.wait(timeout=10)
+        warnings.warn("from a campaign", UserWarning)
+        release.set()
+        est, caught, cpu, ended = fit.result()
+    assert shown == ["from a campaign"]
+    assert caught == ["RuntimeWarning: ann warning"]
