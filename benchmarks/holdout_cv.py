@@ -38,7 +38,8 @@ from the calibrated set and the turns from a turn-neutral fit of the same runs
 :data:`CALIBRATE_DEFAULT`); tags combine. ``+C2`` fits the wake's
 C2+- too (10 % prior, as gamma_R); ``+<terms>-<how>`` the single screw's asymmetry (``delta0``, ``NP0``, ``YP0-NP0``,
 ``asym`` = all three) with the HMRI static rudder tests' prior (``hmri``, scaled with the rest) or a zero-mean one the
-size of the HMRI value (``free``, an assumption); ``-turns-w<w>`` weights the turning residuals w times. A run without
+size of the HMRI value (``free``, an assumption); ``+turns-<terms>-hmri`` the same terms in the prior of the turns'
+turn-neutral fit only (with ``@per-kind``: the zig-zags' fit is the stem's); ``-turns-w<w>`` weights the turning residuals w times. A run without
 ``--only`` adds the final candidates (:data:`FINAL_CANDIDATES`) to issue 15's variants. ``--transfer`` also fits
 HSVA's nine zig-zags and predicts MARIN's four runs for each variant, every index
 (``transfer.hsva_to_marin.<run>.<index>``: measured, predicted, error_pct, lower, upper), the turning indices with the
@@ -75,6 +76,8 @@ from surrogate.calibration.index_prediction import BAND_SAMPLES, UNMEASURED_RULE
 from surrogate.calibration.index_targets import INDEX_KINDS
 
 TURN_KINDS = ("advance", "tactical_diameter")
+ASYMMETRY_TAGS = {"delta0": ("delta_0",), "NP0": ("N_P0",), "YP0-NP0": ("Y_P0", "N_P0"), "asym": ("delta_0", "Y_P0", "N_P0")}
+"""The single screw's terms of a ``+<terms>-<how>`` or ``+turns-<terms>-hmri`` variant."""
 CALIBRATE_DEFAULT = f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t{RESIDUAL_DOF:g}"
 """The variant ``mmguq calibrate`` runs with its defaults (its prior scale, :data:`RUN_STEERING`, the per-kind turns of
 :data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`, Student-t residuals of
@@ -182,7 +185,7 @@ def extended_variants(ship, hmri: CaptivePrior, scales=(DEFAULT_PRIOR_SCALE,)) -
     deg = f"{math.degrees(est.values['delta_0']):+.2f} +- {math.degrees(est.std['delta_0']):.2f} deg"
     wake = FITTED + ("C2_plus", "C2_minus")
     captive = {False: hmri, True: captive_prior("hmri", ship).extended(wake).subset(wake)}
-    terms = {"delta0": ("delta_0",), "NP0": ("N_P0",), "YP0-NP0": ("Y_P0", "N_P0"), "asym": ("delta_0", "Y_P0", "N_P0")}
+    terms = ASYMMETRY_TAGS
     variants = {}
     for scale in scales:
         for c2 in (False, True):
@@ -195,6 +198,10 @@ def extended_variants(ship, hmri: CaptivePrior, scales=(DEFAULT_PRIOR_SCALE,)) -
                 label = f"{', '.join(names)}: zero mean, std the size of the HMRI value (assumed)"
                 variants[f"{stem}+{tag}-free"] = dict(
                     prior=captive[c2].scaled(scale).with_normals({n: assumed[n] for n in names}, label))
+        for tag, names in terms.items():  # the turning set's prior only (with @per-kind)
+            label = f"{', '.join(names)}: HMRI static rudder tests (delta_0 {deg}), the turns' fit only"
+            variants[f"calibrated-hmri-x{scale:g}+turns-{tag}-hmri"] = dict(
+                prior=hmri.scaled(scale), turn_prior=hmri.with_normals({n: identified[n] for n in names}, label).scaled(scale))
         for w in (3.0, 10.0):
             variants[f"calibrated-hmri-x{scale:g}-turns-w{w:g}"] = dict(
                 prior=hmri.scaled(scale), kind_weights={k: w for k in TURN_KINDS})
@@ -262,9 +269,10 @@ def cross_validate(ship, targets, options, args, n_samples) -> tuple[dict, list]
     own = summarise(predict_targets(ship, None, targets, prior=options["prior"], n_samples=n_samples,
                                     seed=args.seed).rows)
     result = {"kind": "calibrated (leave-one-run-out)", "prior": options["prior"].label,
+              **({"turn_prior": options["turn_prior"].label} if "turn_prior" in options else {}),
               "prior_mae_deg": own["mae_deg"], "prior_mae_lpp": own["mae_lpp"],
               "procedure": options.get("use_procedure", True),
-              **{k: v for k, v in options.items() if k not in ("prior", "use_procedure")}, **summarise(rows),
+              **{k: v for k, v in options.items() if k not in ("prior", "turn_prior", "use_procedure")}, **summarise(rows),
               "wall_s": time.perf_counter() - t0}
     return result, rows
 

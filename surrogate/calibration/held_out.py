@@ -27,11 +27,15 @@ the directions that leave the 35 deg turns unchanged are fitted (``turn_neutral`
 the calibrated set (a per-kind treatment, chosen by leave-one-run-out: benchmarks/holdout_cv.py ``@per-kind``)."""
 
 
-def check_turns(turns: str, fit_options: dict) -> None:
-    """Refuse a ``turns`` that is not one of :data:`TURN_TREATMENTS`, and per-kind turns with a turn-neutral main
-    fit (``fit_options``' ``turn_neutral``)."""
+def check_turns(turns: str, fit_options: dict, turn_prior=None) -> None:
+    """Refuse a ``turns`` that is not one of :data:`TURN_TREATMENTS`, per-kind turns with a turn-neutral main
+    fit (``fit_options``' ``turn_neutral``), and a ``turn_prior`` (the turning fit's own prior) without per-kind
+    turns."""
     if turns not in TURN_TREATMENTS:
         raise ValueError(f"turns must be one of {', '.join(TURN_TREATMENTS)}, got {turns!r}")
+    if turn_prior is not None and turns != "turn-neutral":
+        raise ValueError("a turn prior is the prior of the turn-neutral fit that predicts the turns: it needs "
+                         f"turns='turn-neutral', got turns={turns!r}")
     if turns == "turn-neutral" and fit_options.get("turn_neutral"):
         raise ValueError("turns='turn-neutral' predicts the turns from a turn-neutral fit beside the calibrated one; "
                          "turn_neutral=True already makes the calibrated fit turn-neutral: give one of them, or "
@@ -48,35 +52,40 @@ def predict_in_order(ship: Ship, groups, names: Sequence[str], **options) -> lis
 
 
 def _fits(ship: Ship, fitted: Sequence[Target], prior: CaptivePrior, predicted: Sequence[Target], turns: str,
-          fit_options: dict) -> list[tuple]:
+          fit_options: dict, turn_prior: CaptivePrior | None = None) -> list[tuple]:
     """``(fit, targets)`` pairs that predict ``predicted`` as ``turns`` says (:data:`TURN_TREATMENTS`): one fit for
-    all, or the turning runs from the turn-neutral fit; the calibrated fit first."""
-    check_turns(turns, fit_options)
+    all, or the turning runs from the turn-neutral fit (from ``turn_prior`` where given, else ``prior``); the
+    calibrated fit first."""
+    check_turns(turns, fit_options, turn_prior)
     turning = [t for t in predicted if t.manoeuvre == "turning"] if turns == "turn-neutral" else []
     others = [t for t in predicted if t not in turning]
     pairs = [(fit_indices(ship, fitted, prior, **fit_options), others)] if others or not turning else []
     if turning:
-        pairs.append((fit_indices(ship, fitted, prior, **{**fit_options, "turn_neutral": True}), turning))
+        pairs.append((fit_indices(ship, fitted, prior if turn_prior is None else turn_prior,
+                                  **{**fit_options, "turn_neutral": True}), turning))
     return pairs
 
 
 def held_out_rows(ship: Ship, fitted: Sequence[Target], held: Target, prior: CaptivePrior, *, n_samples: int = BAND_SAMPLES,
-                  seed: int = 1, turns: str = "calibrated", **fit_options) -> list[dict]:
-    """``held`` predicted by a fit to ``fitted`` (:func:`predict_targets`'s rows; ``turns``: :data:`TURN_TREATMENTS`)."""
-    return [r for fit, predicted in _fits(ship, fitted, prior, [held], turns, fit_options)
+                  seed: int = 1, turns: str = "calibrated", turn_prior: CaptivePrior | None = None,
+                  **fit_options) -> list[dict]:
+    """``held`` predicted by a fit to ``fitted`` (:func:`predict_targets`'s rows; ``turns``: :data:`TURN_TREATMENTS`;
+    ``turn_prior``: the turn-neutral fit's own prior)."""
+    return [r for fit, predicted in _fits(ship, fitted, prior, [held], turns, fit_options, turn_prior)
             for r in predict_targets(ship, fit, predicted, n_samples=n_samples, seed=seed).rows]
 
 
 def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, n_samples: int = BAND_SAMPLES,
-                  seed: int = 1, progress=None, turns: str = "calibrated", **fit_options) -> list[dict]:
+                  seed: int = 1, progress=None, turns: str = "calibrated", turn_prior: CaptivePrior | None = None,
+                  **fit_options) -> list[dict]:
     """Each run predicted by a fit to all the others (its facility's procedure and the discrepancy
     from those others too); one row per held-out index (:func:`predict_targets`'s rows). ``turns``: how a held-out
-    turn is predicted (:data:`TURN_TREATMENTS`)."""
+    turn is predicted (:data:`TURN_TREATMENTS`; ``turn_prior``: the turn-neutral fit's own prior)."""
     targets = tuple(targets)
     rows = []
     for i, held in enumerate(targets):
         rows += held_out_rows(ship, targets[:i] + targets[i + 1:], held, prior, n_samples=n_samples, seed=seed,
-                              turns=turns, **fit_options)
+                              turns=turns, turn_prior=turn_prior, **fit_options)
         if progress is not None:
             progress(i + 1, len(targets))
     return rows
@@ -110,14 +119,14 @@ def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",
                       predict_facility: str = "MARIN", n_samples: int = BAND_SAMPLES, seed: int = 1,
                       unmeasured: str = "published", turns: str = "calibrated", steering: str = "fitted",
-                      **fit_options):
+                      turn_prior: CaptivePrior | None = None, **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of
     :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the first of
     :func:`_fits` (the calibrated one, unless only turns are predicted from the turn-neutral fit). An
     index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the
     other facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known.
-    ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`); ``steering``: whose procedure steers the
-    predicted zig-zags (:data:`TRANSFER_STEERING`)."""
+    ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`; ``turn_prior``: the turn-neutral fit's own prior);
+    ``steering``: whose procedure steers the predicted zig-zags (:data:`TRANSFER_STEERING`)."""
     if steering not in TRANSFER_STEERING:
         raise ValueError(f"steering must be one of {', '.join(TRANSFER_STEERING)}, got {steering!r}")
     fitted = [t for t in targets if t.facility == fit_facility]
@@ -125,7 +134,7 @@ def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior
     if not fitted or not predicted:
         raise ValueError(f"a facility transfer needs runs of {fit_facility} and {predict_facility}; the runs are of "
                          f"{', '.join(sorted({t.facility for t in targets}))}")
-    pairs = _fits(ship, fitted, prior, predicted, turns, fit_options)
+    pairs = _fits(ship, fitted, prior, predicted, turns, fit_options, turn_prior)
     groups = [(fit, some, None) for fit, some in pairs]
     if steering == "own-facility":  # each zig-zag alone, with its facility's procedure from its other zig-zags
         groups = [(fit, [t], _own_procedures(fit, t, predicted) if t.procedure is not None else None)

@@ -279,6 +279,30 @@ def test_turns_from_the_turn_neutral_fit_are_the_priors_turns(l7, synthetic):
         facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", turns="turn-neutral", turn_neutral=True)
 
 
+def test_a_turn_prior_is_the_turning_fits_alone(l7, synthetic):
+    """turn_prior (calibrate's turning set with the propeller's yaw moment): the turn-neutral fit starts from it, so the
+    turn is predicted exactly as that prior predicts it (every coefficient of it moves the turn), the zig-zags as
+    without it; refused where the turns take the calibrated fit."""
+    from dataclasses import replace
+
+    from surrogate.calibration.held_out import facility_transfer
+
+    _, prior, targets = synthetic
+    a = [replace(t, facility="A") for t in targets[:3]]
+    b = [replace(t, facility="B") for t in targets[3:]]
+    turn_prior = prior.with_normals({"N_P0": (-0.0174, 0.0035)}, "N_P0: a test value")
+    options = dict(fit_facility="A", predict_facility="B", n_samples=20, seed=1, passes=1, turns="turn-neutral")
+    _, plain = facility_transfer(l7, a + b, prior, **options)
+    _, asymmetric = facility_transfer(l7, a + b, prior, turn_prior=turn_prior, **options)
+    assert [r for r in asymmetric if r["units"] == "deg"] == [r for r in plain if r["units"] == "deg"]
+    own = {r["kind"]: r["predicted"] for r in predict_targets(l7, None, b[-1:], prior=turn_prior, n_samples=20, seed=1).rows}
+    without = {r["kind"]: r["predicted"] for r in plain if r["units"] == "Lpp"}
+    turns = {r["kind"]: r["predicted"] for r in asymmetric if r["units"] == "Lpp"}
+    assert turns == own and turns != without
+    with pytest.raises(ValueError, match="it needs turns='turn-neutral'"):
+        facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", turn_prior=turn_prior)
+
+
 @pytest.mark.slow
 def test_measured_heading_offset_is_the_course_from_the_approach():
     """Both tanks check +-b about the course they approached on: each zig-zag's heading offset measured from its
