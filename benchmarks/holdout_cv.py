@@ -185,20 +185,19 @@ def extended_variants(ship, hmri: CaptivePrior, scales=(DEFAULT_PRIOR_SCALE,)) -
     deg = f"{math.degrees(est.values['delta_0']):+.2f} +- {math.degrees(est.std['delta_0']):.2f} deg"
     wake = FITTED + ("C2_plus", "C2_minus")
     captive = {False: hmri, True: captive_prior("hmri", ship).extended(wake).subset(wake)}
-    terms = ASYMMETRY_TAGS
     variants = {}
     for scale in scales:
         for c2 in (False, True):
             stem = f"calibrated-hmri-x{scale:g}" + ("+C2" if c2 else "")
             variants[stem] = dict(prior=captive[c2].scaled(scale))
-            for tag, names in terms.items():
+            for tag, names in ASYMMETRY_TAGS.items():
                 label = f"{', '.join(names)}: HMRI static rudder tests (delta_0 {deg})"
                 variants[f"{stem}+{tag}-hmri"] = dict(
                     prior=captive[c2].with_normals({n: identified[n] for n in names}, label).scaled(scale))
                 label = f"{', '.join(names)}: zero mean, std the size of the HMRI value (assumed)"
                 variants[f"{stem}+{tag}-free"] = dict(
                     prior=captive[c2].scaled(scale).with_normals({n: assumed[n] for n in names}, label))
-        for tag, names in terms.items():  # the turning set's prior only (with @per-kind)
+        for tag, names in ASYMMETRY_TAGS.items():  # the turning set's prior only (with @per-kind)
             label = f"{', '.join(names)}: HMRI static rudder tests (delta_0 {deg}), the turns' fit only"
             variants[f"calibrated-hmri-x{scale:g}+turns-{tag}-hmri"] = dict(
                 prior=hmri.scaled(scale), turn_prior=hmri.with_normals({n: identified[n] for n in names}, label).scaled(scale))

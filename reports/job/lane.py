@@ -7,8 +7,8 @@ So the local job hands these to a second lane, in this order:
 1. as soon as the least-squares set is there: the held-out predictions and the captive prior on the measured runs
    (:func:`held_out`), then the captive-test design and the environment study (:func:`design_and_environment`);
 2. after the Sobol studies: sensitivity.md (:func:`write_report`), beside the Monte Carlo stages;
-3. after the Monte Carlo stages: validation.md (:func:`write_validation`), design.md and environment.md
-   (:func:`design_reports`) and identification.md, while the main process writes bands.md and zigzag_growth.md.
+3. after the Monte Carlo stages: validation.md and identification.md (:func:`write_report`), design.md and
+   environment.md (:func:`design_reports`), while the main process writes bands.md and zigzag_growth.md.
 
 Each task is a function of its arguments alone (every random step seeded from the config), so a task gives the same
 numbers wherever it runs. The lane is a forkserver worker like the campaign pool's (:mod:`uq.campaign.workers`): it
@@ -79,13 +79,6 @@ def design_reports(results, out: Path):
     from reports import captive_design, environment
 
     return {"captive_design": captive_design.write(results, out), "environment": environment.write(results, out)}
-
-
-def write_validation(results, out: Path):
-    """validation.md and its files (:func:`reports.validation.write`): ``(files, headline)``."""
-    from reports import validation
-
-    return validation.write(results, out)
 
 
 def write_report(name: str, results, out: Path):

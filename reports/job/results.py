@@ -83,6 +83,14 @@ class JobResults:
         return mmg.read_marin(self.inputs.marin[run].attrs["source"], model_scale=True, scale=scale)
 
 
+def without_sobol(results: JobResults) -> JobResults:
+    """``results`` without the Sobol studies (identification.md reads the identified sets, their nominal runs and the
+    Monte Carlo ones): what the job's second lane is sent."""
+    from dataclasses import replace
+
+    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={})
+
+
 def for_validation(results: JobResults) -> JobResults:
     """``results`` with only the campaigns validation.md reads (:func:`reports.validation.index_table`: the
     least-squares Monte Carlo of the 35 deg turn and the 20/20 zig-zag): what the job's second lane is sent
@@ -91,8 +99,7 @@ def for_validation(results: JobResults) -> JobResults:
 
     from reports.vocabulary import ZIGZAG_20
 
-    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={},
-                   mc_turning={k: v for k, v in results.mc_turning.items() if k == "lsq"},
+    return replace(without_sobol(results), mc_turning={k: v for k, v in results.mc_turning.items() if k == "lsq"},
                    mc_zigzag={k: v for k, v in results.mc_zigzag.items() if k == (ZIGZAG_20, "lsq")})
 
 
@@ -101,12 +108,4 @@ def for_design(results: JobResults) -> JobResults:
     provenance), as the job's second lane is sent them."""
     from dataclasses import replace
 
-    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={}, mc_turning={}, mc_zigzag={})
-
-
-def without_sobol(results: JobResults) -> JobResults:
-    """``results`` without the Sobol studies (identification.md reads the identified sets, their nominal runs and the
-    Monte Carlo ones): what the job's second lane is sent."""
-    from dataclasses import replace
-
-    return replace(results, sobol={}, posterior_sobol={}, posterior_sobol_reversed={})
+    return replace(without_sobol(results), mc_turning={}, mc_zigzag={})

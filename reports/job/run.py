@@ -46,8 +46,7 @@ from reports.job.config import ReportConfig
 from reports.job.identifiers import Identification
 from reports.job.index_page import write_index
 from reports.job.inputs import Inputs, read_inputs
-from reports.job.lane import (LANE_NOTE, design_and_environment, design_reports, held_out, second_lane, write_report,
-                              write_validation)
+from reports.job.lane import LANE_NOTE, design_and_environment, design_reports, held_out, second_lane, write_report
 from reports.job.results import Identified, JobResults, for_design, for_validation, without_sobol
 from reports.job.simulations import imo_trials, montecarlo_studies, nominal_runs, sobol_studies
 from reports.job.stages import Stages
@@ -250,7 +249,8 @@ def write_reports(results: JobResults, out: Path, side: dict, lane: Executor) ->
     results.provenance.wall_times.update(seconds)
     results.design, results.environment, seconds = side["studies"].result()
     results.provenance.wall_times.update(seconds)
-    by_lane = {"validation": lane.submit(write_validation, for_validation(results), out, what="the job's validation report"),
+    by_lane = {"validation": lane.submit(write_report, "validation", for_validation(results), out,
+                                         what="the job's validation report"),
                "design": lane.submit(design_reports, for_design(results), out, what="the job's design and environment reports"),
                "identification": lane.submit(write_report, "identification", without_sobol(results), out,
                                              what="the job's identification report")}
