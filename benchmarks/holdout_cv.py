@@ -26,7 +26,9 @@ Issue 21's variants (:func:`extended_variants`; ``--only NAME,...`` runs some of
 captive sources, ``''`` none). Every variant is steered as issue 15's fit
 (:data:`~surrogate.calibration.index_fit.FACILITY_STEERING`) unless tagged: ``NAME@course``, each zig-zag checked
 about its own approach course; ``NAME@helm``, each run's rudder neutral angle the helm it held on its approach (the
-two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@turn-neutral``,
+two together are :data:`~surrogate.calibration.index_fit.RUN_STEERING`, calibrate's default); ``NAME@helm-balanced``,
+the neutral angle at which each sample runs straight at that helm with its own propeller moment N'_P0 (with N'_P0 in
+a fit: the moment is not counted on top of the helm that balanced it); ``NAME@turn-neutral``,
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
 are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
@@ -78,18 +80,21 @@ from surrogate.calibration.index_targets import INDEX_KINDS
 TURN_KINDS = ("advance", "tactical_diameter")
 ASYMMETRY_TAGS = {"delta0": ("delta_0",), "NP0": ("N_P0",), "YP0-NP0": ("Y_P0", "N_P0"), "asym": ("delta_0", "Y_P0", "N_P0")}
 """The single screw's terms of a ``+<terms>-<how>`` or ``+turns-<terms>-hmri`` variant."""
-CALIBRATE_DEFAULT = f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t{RESIDUAL_DOF:g}"
+CALIBRATE_DEFAULT = (f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}+turns-NP0-hmri@course@helm-balanced@per-kind"
+                     f"@t{RESIDUAL_DOF:g}")
 """The variant ``mmguq calibrate`` runs with its defaults (its prior scale, :data:`RUN_STEERING`, the per-kind turns of
-:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS`, Student-t residuals of
+:data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS` with the turning set's
+:data:`~surrogate.calibration.index_calibration.TURN_ASYMMETRY`, Student-t residuals of
 :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF` degrees of freedom)."""
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
                     "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm",
                     "calibrated-hmri-x2@course@helm@per-kind", "calibrated-hmri-x2@course@helm@per-kind@t8",
-                    CALIBRATE_DEFAULT)
+                    f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t{RESIDUAL_DOF:g}", CALIBRATE_DEFAULT)
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
 CANDIDATE_SCALE = 2.0
 """The prior scale of issue 21's candidates (the default then), whose variants every run builds."""
-TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True}, "turn-neutral": {"turn_neutral": True},
+TAGS = {"course": {"heading_reference": "course"}, "helm": {"neutral_helm": True},
+        "helm-balanced": {"neutral_helm": "balanced"}, "turn-neutral": {"turn_neutral": True},
         "per-kind": {"turns": "turn-neutral"}}
 NUMBER_TAGS = {"scaled": "discrepancy_scaling", "t": "residual_dof", "dprior": "discrepancy_prior_scale"}
 """Tags with a number: ``@scaled<g>`` the discrepancy's scaling exponent, ``@t<nu>`` Student-t residuals,

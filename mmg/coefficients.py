@@ -51,6 +51,12 @@ EXTENSION_UNCERTAINTY = {
 OPTIONAL = {**{name: 0.0 for name in ASYMMETRY}, **EXTENSION_DEFAULTS}
 """Parameters the force model reads with a default where a set lacks them (:meth:`Coefficients.columns`): the
 single screw's asymmetry at 0, the stopping model's extension factors at 1."""
+NEUTRAL_TRIM = "neutral_angle_trim"
+"""A rule, not a force coefficient: where a sample has it at 1, its delta_0 is not given but derived, the neutral angle
+at which that sample runs straight and steady at zero helm (:func:`mmg.model.forces.straight_trim`, applied by
+:func:`mmg.simulation.simulate.simulate` to every sample of a batch). It is how a set carries the single screw's
+Y'_P0, N'_P0 from captive tests with the straight approach that balanced them (``mmguq calibrate``'s turning set):
+without it they would act on top of the helm that held the approach straight. 0 or absent: delta_0 as given."""
 MODEL_PARAMETERS = PARAMETERS + ASYMMETRY + tuple(EXTENSION_DEFAULTS)
 """Every coefficient the MMG force model reads, in the order the compiled kernels lay them out: the standard's, the
 asymmetry, the extensions."""

@@ -85,7 +85,7 @@ def _target(entry: tuple, Lpp: float, folders: tuple | None):
 def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1) -> Holdout | None:
     """The held-out predictions of every run found, with ``estimator`` (a fitted identifier) as the prior."""
     from surrogate.calibration.captive_prior import CaptivePrior
-    from surrogate.calibration.index_calibration import calibration_prior
+    from surrogate.calibration.index_calibration import calibration_prior, turn_calibration_prior
     from surrogate.calibration.index_fit import fit_indices
     from surrogate.calibration.index_prediction import predict_targets
     from surrogate.calibration.index_targets import observation_kinds
@@ -93,15 +93,16 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1) 
     targets, missing = available_runs(ship, folders)
     if len(targets) < 3:
         return None
-    prior = calibration_prior(CaptivePrior.from_estimator(estimator, ship, "the job's least-squares identification"),
-                              ship)
+    captive = CaptivePrior.from_estimator(estimator, ship, "the job's least-squares identification")
+    prior = calibration_prior(captive, ship)
     fit = fit_indices(ship, targets, prior)  # calibrate's steering: each run's course and approach helm
     rows = pd.DataFrame(predict_targets(ship, fit, targets, n_samples=n_samples, seed=seed).rows).assign(set="main")
     kinds = observation_kinds(targets)
     assert list(rows["kind"]) == kinds
     loo = fit.loo_residuals.copy()
     turning = [t for t in targets if t.manoeuvre == "turning"]
-    turn_fit = fit_indices(ship, targets, prior, turn_neutral=True) if turning else None  # calibrate's per-kind turns
+    turn_fit = (fit_indices(ship, targets, turn_calibration_prior(captive, ship), turn_neutral=True) if turning
+                else None)  # calibrate's per-kind turns, with its turning set's prior
     if turn_fit is not None:
         turn = np.array([t.manoeuvre == "turning" for t in targets for _ in t.kinds])
         turn_rows = pd.DataFrame(predict_targets(ship, turn_fit, turning, n_samples=n_samples, seed=seed).rows)

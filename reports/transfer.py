@@ -3,7 +3,8 @@
 **Facility transfer** (:func:`surrogate.calibration.held_out.facility_transfer`): the index calibration fitted to
 HSVA's nine zig-zags only, with the job's least-squares prior, predicts MARIN's four runs (every index: measured,
 predicted, error, 95 % band with its parameter and model-form parts); the turns, as ``mmguq calibrate`` predicts
-them, from the turn-neutral fit of the same runs. HSVA ran no turn, so the turns' model form is
+them, from the turn-neutral fit of the same runs with the turning set's prior (the HMRI propeller moment N'_P0,
+:data:`~surrogate.calibration.index_calibration.TURN_ASYMMETRY`, balanced at each run's approach helm). HSVA ran no turn, so the turns' model form is
 the stated discrepancy of an index kind no fitted run measured (the standard uncertainty of the published experiments,
 2 degrees of freedom), and MARIN's zig-zags are steered with HSVA's reversal delay. One more fit of 9 runs: the full budget runs
 it, the quick one does not (and says so).
@@ -57,14 +58,14 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1,
     from reports.holdout import available_runs
     from surrogate.calibration.captive_prior import CaptivePrior
     from surrogate.calibration.held_out import facility_transfer
-    from surrogate.calibration.index_calibration import DEFAULT_TURNS, calibration_prior
+    from surrogate.calibration.index_calibration import DEFAULT_TURNS, calibration_prior, turn_calibration_prior
     from surrogate.calibration.index_targets import observation_kinds, simulate_indices
 
     targets, _ = available_runs(ship, folders)
     if len(targets) < 3:
         return None
-    prior = calibration_prior(CaptivePrior.from_estimator(estimator, ship, "the job's least-squares identification"),
-                              ship)
+    identified = CaptivePrior.from_estimator(estimator, ship, "the job's least-squares identification")
+    prior = calibration_prior(identified, ship)
     values, _ = simulate_indices(ship, prior.base, targets)  # as a user would run it: the standard manoeuvres
     captive = pd.DataFrame({"run": [t.name for t in targets for _ in t.kinds], "kind": observation_kinds(targets),
                             "side": [t.first for t in targets for _ in t.kinds], "predicted": values[0]})
@@ -76,7 +77,8 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1,
         out.note = "the facility transfer needs the HSVA and the MARIN runs; not all were found"
         return out
     t0 = time.perf_counter()
-    fit, rows = facility_transfer(ship, targets, prior, n_samples=n_samples, seed=seed, turns=DEFAULT_TURNS)
+    fit, rows = facility_transfer(ship, targets, prior, n_samples=n_samples, seed=seed, turns=DEFAULT_TURNS,
+                                  turn_prior=turn_calibration_prior(identified, ship))  # calibrate's turning set
     out.wall_s = time.perf_counter() - t0
     out.transfer, out.fitted = pd.DataFrame(rows), tuple(t.name for t in fit.targets)
     std = np.sqrt(np.diag(prior.covariance))
@@ -142,7 +144,8 @@ def _transfer_worse(comparison: CaptiveComparison, worse: list[str], turns_worse
     if turns_worse:
         text += (" The turns: no HSVA run is a turn, and the turn-neutral fit that predicts them leaves them at the "
                  "captive prior's to first order; what differs from the prior's standard turn is the run's own "
-                 "approach speed and helm, and the fit's second-order effect on the turns")
+                 "approach speed and helm, the propeller moment N'_P0 the turning set takes (balanced at that helm), "
+                 "and the fit's second-order effect on the turns")
         shift = (comparison.shifts or {}).get("gamma_R_minus")
         if shift is not None:
             moved = (shift[1] - shift[0]) / shift[2]

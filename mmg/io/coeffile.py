@@ -52,7 +52,7 @@ from typing import Mapping
 
 import numpy as np
 
-from mmg.coefficients import MODEL_PARAMETERS, Coefficients
+from mmg.coefficients import MODEL_PARAMETERS, NEUTRAL_TRIM, Coefficients
 from mmg.io.fileio import write_text_atomic
 
 #: Tables with a meaning of their own; every other table is provenance, kept as read.
@@ -150,7 +150,7 @@ class CoefficientFile:
 def known_names(model: str) -> tuple[str, ...] | None:
     """The coefficient names a model's file may hold (None: not checked)."""
     if model == "mmg":
-        return MODEL_PARAMETERS
+        return MODEL_PARAMETERS + (NEUTRAL_TRIM,)
     if model == "abkowitz":
         from mmg.model.abkowitz import ABKOWITZ_PARAMETERS, ASYMMETRY_TERMS
 

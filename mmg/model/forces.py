@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from mmg.coefficients import NEUTRAL_TRIM
 from mmg.model.branch import select
 from mmg.model.four_quadrant import (
     first_quadrant, propeller_surge_force, propeller_thrust, rudder_inflow, standard_regime, standard_rudder_inflow,
@@ -213,3 +214,67 @@ def self_propulsion_rps(p: Particulars, c, U0: float | None = None, external_X=0
     with np.errstate(invalid="ignore"):
         n = (-k1 * a + np.sqrt(disc)) / (2.0 * k0)
     return np.asarray(n, dtype=float)
+
+
+
+def balancing_neutral_angle(p: Particulars, c, helm, U0: float | None = None) -> np.ndarray:
+    """The rudder neutral angle delta_0 [rad] (per sample) of :func:`straight_trim`."""
+    return straight_trim(p, c, helm, U0)[1]
+
+
+def straight_trim(p: Particulars, c, helm, U0: float | None = None, iterations: int = 6):
+    """(v [m/s], delta_0 [rad]) per sample: the rudder neutral angle at which the ship runs straight and steady at U0 with the
+    rudder at ``helm`` [rad] and the propeller at its self-propulsion point: r = 0 and Y = N = 0 at some small sway
+    v. It makes a set's propeller side force and moment (Y'_P0, N'_P0) and a measured approach helm agree: the helm
+    that held the approach straight balanced them, so they are not applied on top of it.
+
+    Newton's method on (v, delta_0), from v = 0 and the neutral angle that balances the moment alone at v = 0 (there
+    the hull gives none and v_R = 0, so F_N = K sin(helm - delta_0) with K the normal force at a 90 deg angle of
+    attack and N_R + N_P = 0 gives delta_0 = helm - asin(N_P / ((x_R + a_H x_H) Lpp K cos(helm)))); the rudder's
+    side force then leaves a drift whose hull moment the next steps take in (for the KVLCC2 L7 with the HMRI
+    N'_P0 = -0.0174: -0.50 deg at zero helm against -0.84 deg from the moment alone, at 0.1 deg of drift). With
+    Y'_P0 = N'_P0 = 0 (or absent) delta_0 is the helm itself and v = 0."""
+    U0 = p.U0 if U0 is None else U0
+    c = dict(c)
+    n_P = self_propulsion_rps(p, c, U0)
+    shape = np.shape(n_P)
+    helm = np.broadcast_to(np.asarray(helm, dtype=float), shape)
+    u, r = np.full(shape, U0), np.zeros(shape)
+    f = force_components(u, r, r, np.full(shape, np.pi / 2), n_P, p, {**c, "delta_0": np.zeros(shape)})
+    balanced = (f.Y_P == 0.0) & (f.N_P == 0.0)
+    with np.errstate(invalid="ignore"):
+        d0 = helm - np.arcsin(f.N_P / ((c["x_R"] + c["a_H"] * c["x_H"]) * p.Lpp * f.F_N * np.cos(helm)))
+    v = np.zeros(shape)
+
+    def residual(v, d0):
+        total = force_components(u, v, r, helm, n_P, p, {**c, "delta_0": d0}).total()
+        return np.stack([total.Y, total.N], axis=-1)
+
+    hv, hd = 1e-6 * U0, 1e-6  # central differences: the forces are smooth in v and delta_0 near straight motion
+    for _ in range(iterations):
+        F = residual(v, d0)
+        J = np.stack([(residual(v + hv, d0) - residual(v - hv, d0)) / (2 * hv),
+                      (residual(v, d0 + hd) - residual(v, d0 - hd)) / (2 * hd)], axis=-1)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            step = np.linalg.solve(J, F[..., None])[..., 0]
+        v, d0 = v - step[..., 0], d0 - step[..., 1]
+    return np.where(balanced, 0.0, v), np.where(balanced, helm, d0)
+
+
+def with_neutral_trim(p: Particulars, coefficients):
+    """``coefficients`` (an :class:`mmg.coefficients.Coefficients` batch) with each sample's delta_0 derived where its
+    :data:`~mmg.coefficients.NEUTRAL_TRIM` is 1: the neutral angle at which it runs straight at zero helm at p.U0
+    (:func:`straight_trim`, in the set's own deep or shallow water; no wind). The batch itself where no sample has
+    the rule; a value other than 0 or 1 is an error."""
+    if NEUTRAL_TRIM not in coefficients:
+        return coefficients
+    rule = coefficients.column(NEUTRAL_TRIM)
+    if not np.all((rule == 0.0) | (rule == 1.0)):
+        bad = rule[(rule != 0.0) & (rule != 1.0)]
+        raise ValueError(f"{NEUTRAL_TRIM} is a rule, 0 (delta_0 as given) or 1 (delta_0 trimmed straight at zero "
+                         f"helm), not a coefficient to vary: got {bad[0]!r}")
+    if not np.any(rule == 1.0):
+        return coefficients
+    columns = coefficients.columns()
+    trimmed = balancing_neutral_angle(p, columns, 0.0)
+    return coefficients.replace(delta_0=np.where(rule == 1.0, trimmed, columns["delta_0"]))

@@ -18,7 +18,7 @@ from mmg.coefficients import Coefficients
 from mmg.environment import Environment
 from mmg.manoeuvres.base import Manoeuvre
 from mmg.manoeuvres.turning import Turning
-from mmg.model.forces import mmg_forces, self_propulsion_rps
+from mmg.model.forces import mmg_forces, self_propulsion_rps, with_neutral_trim
 from mmg.ship import Ship
 from mmg.simulation.environment_terms import resolve, trajectory_terms
 from mmg.simulation.numba_backend import KERNELS
@@ -142,7 +142,10 @@ def simulate(
     if run.coefficients is not batch and force_model is not mmg_forces:
         raise ValueError("the shallow-water corrections apply to the MMG coefficient set (mmg_forces), not to "
                          f"{getattr(force_model, '__name__', force_model)}: give that model deep water")
-    coef = run.coefficients
+    coef = with_neutral_trim(p, run.coefficients)  # a derived delta_0, per sample (mmg.coefficients.NEUTRAL_TRIM)
+    if coef is not run.coefficients and force_model is not mmg_forces:
+        raise ValueError("a neutral-angle trim (neutral_angle_trim = 1) is the MMG force model's (mmg_forces), not "
+                         f"{getattr(force_model, '__name__', force_model)}'s: give that model delta_0 itself")
     manoeuvre = Turning() if manoeuvre is None else manoeuvre
     m = manoeuvre.prepared(p.Lpp, p.U0)  # for its duration and attributes
     for name, value, unit in (("save_interval", save_interval, "s"), ("time_limit", time_limit, "s"),

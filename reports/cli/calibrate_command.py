@@ -49,19 +49,21 @@ def _calibrate_indices(args) -> int:
     if args.heading_reference is not None:
         steering["heading_reference"] = args.heading_reference
     if args.neutral_helm is not None:
-        steering["neutral_helm"] = args.neutral_helm
+        steering["neutral_helm"] = {**NEUTRAL_HELM_CHOICES, "none": False}[args.neutral_helm]
     if args.residual_dof is not None:
         steering["residual_dof"] = _residual_dof(args.residual_dof)
     asymmetry = _asymmetry_terms(args.asymmetry)
     if "delta_0" in asymmetry and steering["neutral_helm"]:
-        raise UsageError("--asymmetry delta_0 fits the rudder's neutral angle, which the default neutral helm sets to "
-                         "each run's approach helm: add --no-neutral-helm to fit it")
+        raise UsageError("--asymmetry delta_0 fits the rudder's neutral angle, which the default neutral helm sets "
+                         "from each run's approach helm: add --no-neutral-helm to fit it")
+    turn_asymmetry = None if args.turn_asymmetry is None else _turn_asymmetry_terms(args.turn_asymmetry)
     try:
         report = run_index_calibration(
             fit, predict, ship=mmg.load_ship(args.ship), folders=args.free_running,
             prior=args.prior or "hmri", prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
             out=args.out, seed=args.seed, asymmetry=asymmetry, fit_options=steering, **_samples(args),
-            unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS)
+            unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS,
+            turn_asymmetry=turn_asymmetry)
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_index_calibration(report))
@@ -95,7 +97,35 @@ def _asymmetry_terms(text: str | None) -> tuple[str, ...]:
     return terms
 
 
-INDEX_ONLY = ("heading_reference", "neutral_helm", "residual_dof", "asymmetry", "unmeasured", "turns")
+def _turn_asymmetry_terms(text: str) -> tuple[str, ...]:
+    """``--turn-asymmetry``: the single screw's terms of the turning set's prior (Y_P0, N_P0), or ``none``."""
+    if text.strip().lower() == "none":
+        return ()
+    terms = tuple(_names(text))
+    wrong = [t for t in terms if t not in ("Y_P0", "N_P0")]
+    if wrong or not terms:
+        raise UsageError(f"--turn-asymmetry takes Y_P0, N_P0 (comma-separated) or none, got {text!r}")
+    return terms
+
+
+NEUTRAL_HELM_CHOICES = {"balanced": "balanced", "approach": True}
+"""``--neutral-helm`` by name: the fit's ``neutral_helm`` (``--no-neutral-helm``: False)."""
+
+
+class _NeutralHelm(argparse.Action):
+    """``--neutral-helm [balanced|approach]`` (alone: balanced) and ``--no-neutral-helm``."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        if option_string == "--no-neutral-helm":
+            if values is not None:
+                parser.error("--no-neutral-helm takes no value")
+            setattr(namespace, self.dest, "none")
+        else:
+            setattr(namespace, self.dest, values or "balanced")
+
+
+INDEX_ONLY = ("heading_reference", "neutral_helm", "residual_dof", "asymmetry", "unmeasured", "turns",
+              "turn_asymmetry")
 """Options of the index fit that --method replay does not take."""
 
 
@@ -148,9 +178,12 @@ def add_calibrate_parser(sub) -> None:
                      help="indices: about what each zig-zag's +-b checks are made: course (default), the run's own "
                           "approach course, as both tanks steer; facility, the facility's mean measured heading "
                           "offset (the earlier default)")
-    cal.add_argument("--neutral-helm", action=argparse.BooleanOptionalAction, default=None,
-                     help="indices: each run's rudder neutral angle is the helm it held on its approach (default: on; "
-                          "--no-neutral-helm: the earlier default)")
+    cal.add_argument("--neutral-helm", "--no-neutral-helm", dest="neutral_helm", action=_NeutralHelm, nargs="?",
+                     choices=tuple(NEUTRAL_HELM_CHOICES), default=None,
+                     help="indices: each run's rudder neutral angle from the helm it held on its approach: balanced "
+                          "(default), the angle at which the set runs straight at that helm with its propeller side "
+                          "force and moment (the helm itself without them); approach, the helm itself whatever the "
+                          "set (the earlier default); --no-neutral-helm: the set's own neutral angle")
     cal.add_argument("--residual-dof", default=None, metavar="NU",
                      help="indices: the fit's residuals are Student-t with NU degrees of freedom (default: the cross-"
                           "validated 8), so a run the model cannot follow pulls the coefficients less; gaussian: the "
@@ -165,6 +198,10 @@ def add_calibrate_parser(sub) -> None:
                           "(default: the published experiment uncertainty read as 95 %, 0.5 deg and 0.05 Lpp, 2 "
                           "degrees of freedom), ratio (the measured kinds' discrepancy relative to theirs), zero "
                           "(parameter band only)")
+    cal.add_argument("--turn-asymmetry", default=None, metavar="TERMS",
+                     help="indices: the single screw's terms the turning set's prior adds, Y_P0, N_P0 (comma-separated) "
+                          "or none (default: N_P0 from the HMRI static rudder tests, as cross-validation chose; it "
+                          "needs the per-kind turns and the balanced neutral helm)")
     cal.add_argument("--turns", choices=("turn-neutral", "calibrated"), default=None,
                      help="indices: which set predicts turning circles: turn-neutral (default, chosen by leave-one-run-"
                           "out), a second fit of the same runs in which only the directions that leave the 35 deg "

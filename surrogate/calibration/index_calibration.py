@@ -19,12 +19,12 @@ from typing import Sequence
 
 import numpy as np
 
-from mmg.coefficients import ASYMMETRY
+from mmg.coefficients import ASYMMETRY, NEUTRAL_TRIM
 from mmg.io.plausibility import check_identified, implausible_coefficients, plausibility_table
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
-from surrogate.calibration.index_fit import FITTED, NU0, IndexFit, fit_indices
+from surrogate.calibration.index_fit import FITTED, NU0, RUN_STEERING, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
 from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, target_of
 
@@ -54,9 +54,26 @@ uncertainty: 0.030 / 0.097 against 0.102 / 0.261, 3.70 against 3.83); at prior s
 0.059 / 0.088 against 0.105 / 0.271, 4.63 / 5.00 / 5.22 against 4.67 / 5.07 / 5.29 at band seeds 1 / 2 / 3. With one turn per
 side, the held-out turn is predicted from the other side's, which the fitted asymmetry gets the wrong way round; the
 zig-zags' information on the turns does not transfer, so the turns keep the captive prior's."""
+TURN_ASYMMETRY = ("N_P0",)
+"""The single screw's terms the turning set's prior adds (:func:`turn_calibration_prior`): the propeller's yaw moment
+N'_P0 with the HMRI static rudder tests' estimate (-0.0174 +- 0.0035, times the prior scale), each run's rudder
+neutral angle the one at which the set runs straight at the run's approach helm with that moment
+(:data:`~surrogate.calibration.index_fit.RUN_STEERING`'s balanced neutral helm, so that the moment the approach helm
+balanced is not applied on top of it). Chosen by leave-one-run-out over the 13 MARIN and HSVA runs
+(benchmarks/holdout_cv.py ``+turns-NP0-hmri@helm-balanced``, band seeds 1 / 2 / 3, 1000 draws): advance and tactical
+diameter MAE 0.014 / 0.057 Lpp against 0.025 / 0.101 without it (the captive prior's 0.126 / 0.133), the zig-zags
+unchanged (the main fit does not take it), interval score 2.92 / 2.72 / 2.77 against 2.94 / 2.73 / 2.81; fitted to
+HSVA's nine zig-zags, MARIN's turns come out within 5 % (advance -4.0 / -3.0 %, TD -2.2 / -4.6 %, tc_35 / tc_-35,
+all four inside their bands) against -3.9 / -3.7 % and -1.7 / -5.7 %. The same moment in both fits (``+NP0-hmri``)
+scores 2.99 / 2.91 / 2.79, the zig-zags' first overshoots 0.37 against 0.38 deg, the second 0.52 against 0.52; with
+each run's approach helm as the neutral angle and the moment on top (the double count), TD 0.036 Lpp, 2.90 / 2.70 /
+2.77; with a neutral angle that balances the moment alone (no drift), 0.079 Lpp."""
 TURN_RULE = ("turning circles take the turn-neutral fit of the same runs (only the coefficient directions that leave "
-             "the 35 deg turns unchanged fitted): leave-one-run-out over the MARIN and HSVA runs predicts the turns "
-             "better so (advance and TD MAE 0.025 / 0.101 Lpp against 0.127 / 0.322 from the main set)")
+             "the 35 deg turns unchanged fitted), its prior with the propeller's yaw moment N'_P0 of the HMRI static "
+             "rudder tests and each sample's rudder neutral angle the one at which it runs straight at the approach "
+             "helm (neutral_angle_trim): leave-one-run-out over the MARIN and HSVA runs predicts the turns better so "
+             "(advance and TD MAE 0.014 / 0.057 Lpp against 0.127 / 0.322 from the main set, 0.025 / 0.101 without "
+             "N'_P0)")
 """What ``[manoeuvre_sets.turning]`` says of itself."""
 
 BAND_FLOOR = 1e-6
@@ -94,6 +111,33 @@ def calibration_prior(prior, ship: Ship, *, seed: int = 1, prior_scale: float = 
     return base.extended(FITTED).subset(FITTED + tuple(asymmetry)).scaled(prior_scale)
 
 
+def turn_calibration_prior(prior, ship: Ship, *, seed: int = 1, prior_scale: float = DEFAULT_PRIOR_SCALE,
+                           asymmetry: Sequence[str] = (), turn_asymmetry: Sequence[str] = TURN_ASYMMETRY
+                           ) -> CaptivePrior:
+    """The prior of the turn-neutral fit that predicts the turns: :func:`calibration_prior` with the
+    ``turn_asymmetry`` terms (:data:`TURN_ASYMMETRY`) added to ``asymmetry``."""
+    terms = tuple(asymmetry) + tuple(t for t in turn_asymmetry if t not in asymmetry)
+    return calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=terms)
+
+
+def check_turn_asymmetry(turn_asymmetry: Sequence[str], turns: str, fit_options: dict) -> None:
+    """Refuse turn asymmetry terms where no turning set takes them (``turns="calibrated"``) or where each run's neutral
+    angle is not balanced against them (a neutral helm other than ``"balanced"``: the moment would act on top of the
+    approach helm that balanced it, or, with no neutral helm, on a straight approach that never held it)."""
+    unknown = [n for n in turn_asymmetry if n not in ASYMMETRY or n == "delta_0"]
+    if unknown:
+        raise ValueError(f"turn asymmetry terms are the single screw's Y_P0, N_P0, got {', '.join(unknown)}")
+    if not turn_asymmetry:
+        return
+    if turns == "calibrated":
+        raise ValueError(f"turn asymmetry ({', '.join(turn_asymmetry)}) is the turning set's, and turns='calibrated' "
+                         "has none: give turns='turn-neutral' or no turn asymmetry")
+    helm = fit_options.get("neutral_helm", RUN_STEERING["neutral_helm"])
+    if helm != "balanced":
+        raise ValueError(f"turn asymmetry ({', '.join(turn_asymmetry)}) needs each run's neutral angle balanced "
+                         f"against it (neutral_helm='balanced'), got neutral_helm={helm!r}: give no turn asymmetry")
+
+
 def _band_table(fit: IndexFit) -> dict:
     return {"names": list(fit.names), "matrix": band_covariance(fit).tolist(),
             "meaning": "the coefficients' covariance calibrate's index bands vary with the "
@@ -102,11 +146,21 @@ def _band_table(fit: IndexFit) -> dict:
                        "--from use it with the model form, [covariance] without)"}
 
 
-def turning_set(turn_fit: IndexFit) -> dict:
+def turning_set(turn_fit: IndexFit, ship: Ship) -> dict:
     """``[manoeuvre_sets.turning]`` of a calibrated file: the turn-neutral fit's values, posterior, discrepancy and
-    band covariance (:data:`TURN_RULE`)."""
+    band covariance (:data:`TURN_RULE`). Where the fit took the single screw's Y'_P0 or N'_P0 (:data:`TURN_ASYMMETRY`)
+    with the balanced neutral helm, the set derives each sample's delta_0 (:data:`mmg.coefficients.NEUTRAL_TRIM`: the
+    angle at which it runs straight at zero helm, as each fitted run did at its approach helm); its delta_0 is that
+    angle at the mean, for a reader that does not apply the rule."""
+    values = {n: float(v) for n, v in zip(turn_fit.names, turn_fit.mean)}
+    if turn_fit.steering.get("neutral_helm") == "balanced" and {"Y_P0", "N_P0"} & set(turn_fit.names):
+        from mmg.model.forces import balancing_neutral_angle
+
+        mean = turn_fit.coefficients()
+        values.update({"delta_0": float(balancing_neutral_angle(ship.particulars, mean.columns(), 0.0)[0]),
+                       NEUTRAL_TRIM: 1.0})
     return {"manoeuvres": ["turning"], "description": TURN_RULE,
-            "coefficients": {n: float(v) for n, v in zip(turn_fit.names, turn_fit.mean)},
+            "coefficients": values,
             "covariance": {"names": list(turn_fit.names), "matrix": turn_fit.covariance.tolist()},
             "discrepancy": {k: float(v) for k, v in turn_fit.discrepancy.items()},
             "calibration": {"fitted_directions": int(turn_fit.directions.shape[1]),
@@ -161,7 +215,7 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, 
         std={n: float(s) for n, s in zip(fit.names, fit.std)}, covariance=(fit.names, fit.covariance),
         discrepancy={k: float(v) for k, v in fit.discrepancy.items()},
         tables={"calibration": calibration, "plausibility": plausibility_table(fit.coefficients().to_dict()),
-                **({} if turn_fit is None else {coeffile.MANOEUVRE_SETS: {"turning": turning_set(turn_fit)}})})
+                **({} if turn_fit is None else {coeffile.MANOEUVRE_SETS: {"turning": turning_set(turn_fit, ship)}})})
 
 
 def check_run_lists(fit_runs: Sequence[str], predict_runs: Sequence[str] = ()) -> list[str]:
@@ -180,7 +234,7 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
                           folders=None, prior="hmri", prior_scale: float = DEFAULT_PRIOR_SCALE, out=None,
                           seed: int = 1, n_samples: int = BAND_SAMPLES, asymmetry: Sequence[str] = (),
                           fit_options: dict | None = None, unmeasured: str = "published",
-                          turns: str = DEFAULT_TURNS) -> dict:
+                          turns: str = DEFAULT_TURNS, turn_asymmetry: Sequence[str] | None = None) -> dict:
     """Fit ``fit_runs`` (names or files, :func:`mmg.io.runs.find_run`), predict ``predict_runs``
     with bands; write the calibrated set to ``out``. Returns a plain report (JSON-ready).
 
@@ -190,7 +244,9 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     :data:`~surrogate.calibration.index_fit.RUN_STEERING`); ``unmeasured``: the discrepancy rule of an index kind
     no fitted run measured (:func:`~surrogate.calibration.index_prediction.unmeasured_discrepancy`); ``turns``: how
     the turning circles are predicted and which set the file gives them (:data:`DEFAULT_TURNS`, ``"calibrated"``: the
-    main set, one fit)."""
+    main set, one fit); ``turn_asymmetry``: the single screw's terms the turning set's prior adds
+    (:data:`TURN_ASYMMETRY` by default with per-kind turns and the balanced neutral helm, none otherwise; the file's
+    turning set then derives each sample's delta_0, :data:`mmg.coefficients.NEUTRAL_TRIM`)."""
     from mmg.io import coeffile
     from mmg.io.runs import read_run_for
 
@@ -200,13 +256,20 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     both = check_run_lists(fit_runs, predict_runs)
     options = dict(fit_options or {})
     check_turns(turns, options)
+    if turn_asymmetry is None:
+        default_helm = options.get("neutral_helm", RUN_STEERING["neutral_helm"]) == "balanced"
+        turn_asymmetry = TURN_ASYMMETRY if turns != "calibrated" and default_helm else ()
+    turn_asymmetry = tuple(turn_asymmetry)
+    check_turn_asymmetry(turn_asymmetry, turns, options)
     prior_scale = check_positive("prior_scale", prior_scale, "")
     base = calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry)
+    turn_base = (turn_calibration_prior(prior, ship, seed=seed, prior_scale=prior_scale, asymmetry=asymmetry,
+                                        turn_asymmetry=turn_asymmetry) if turn_asymmetry else base)
     runs = {n: read_run_for(n, ship.particulars.Lpp, folders) for n in dict.fromkeys(fit_runs + predict_runs)}
     targets = {n: target_of(r, n) for n, r in runs.items()}
     fitted_targets = [targets[n] for n in fit_runs]
     fit = fit_indices(ship, fitted_targets, base, **options)
-    turn_fit = (fit_indices(ship, fitted_targets, base, **{**options, "turn_neutral": True})
+    turn_fit = (fit_indices(ship, fitted_targets, turn_base, **{**options, "turn_neutral": True})
                 if turns != "calibrated" else None)
     check_identified(fit.coefficients().to_dict(), "calibrated set")  # warns about each coefficient outside its
     # plausibility range
@@ -231,7 +294,7 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
         row["prior"] = prior_point[(row["run"], row["kind"])]
     for row in predicted:
         row["held_out"] = row["run"] not in both
-    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both, turn_fit)
+    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both, turn_fit, turn_base)
     if out is not None:
         report["out"] = str(coeffile.write(out, calibration_file(fit, ship, fit_runs, seed, turn_fit)))
     return report
@@ -245,19 +308,21 @@ def _estimate(fit: IndexFit, base: CaptivePrior) -> list[dict]:
 
 
 def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_runs, seed, fitted, predicted,
-            both, turn_fit: IndexFit | None = None) -> dict:
+            both, turn_fit: IndexFit | None = None, turn_base: CaptivePrior | None = None) -> dict:
     """calibrate's report (JSON-ready); ``both``: the runs fitted and predicted (not held-out tests); ``turn_fit``:
-    the set the turning circles take (None: the main set)."""
+    the set the turning circles take (None: the main set), ``turn_base`` its prior (default ``base``)."""
     held_out = [row for row in predicted if row["held_out"]]
     steering = ("each zig-zag checked about its own approach course" if fit.steering["heading_reference"] == "course"
                 else "each zig-zag checked about its facility's mean heading offset")
-    helm = ("each run's rudder neutral angle the helm it held on its approach" if fit.steering["neutral_helm"]
-            else "no neutral helm")
+    helm = {True: "each run's rudder neutral angle the helm it held on its approach",
+            "balanced": "each run's rudder neutral angle the one at which the set runs straight at the helm it held on "
+                        "its approach, with its propeller moment"}.get(fit.steering["neutral_helm"], "no neutral helm")
     return {
         "ship": ship.name, "prior": base.label, "fit_runs": fit_runs, "predict_runs": predict_runs, "seed": seed,
         "estimate": _estimate(fit, base),
         "turns": {"treatment": "calibrated", "rule": "turning circles take the main set"} if turn_fit is None else {
-            "treatment": DEFAULT_TURNS, "rule": TURN_RULE, "estimate": _estimate(turn_fit, base),
+            "treatment": DEFAULT_TURNS, "rule": TURN_RULE, "estimate": _estimate(turn_fit, turn_base or base),
+            "prior": (turn_base or base).label,
             "fitted_directions": int(turn_fit.directions.shape[1]), "discrepancy": dict(turn_fit.discrepancy),
             "discrepancy_dof": dict(turn_fit.dof),
             "plausibility": implausible_coefficients(turn_fit.coefficients().to_dict())},

@@ -8,7 +8,8 @@ saw with errors several times its parameter uncertainty (issue 15). Two reasons,
    the reversal delay of its facility, measured from that facility's runs in the fitting set (the mean
    of :func:`mmg.manoeuvres.procedure.measure_procedure` over them; a facility with no fitted run gets the
    mean of the facilities' reversal delays), checked about its own approach course, and every run's rudder
-   neutral angle is the helm it held on its approach (:data:`RUN_STEERING`: both measured initial conditions
+   neutral angle is the one at which the set runs straight at the helm it held on its approach (the helm itself
+   where the set has no propeller side force or moment; :data:`RUN_STEERING`: both measured initial conditions
    of the trial; :data:`FACILITY_STEERING`, each facility's mean heading offset and no neutral helm, was
    issue 15's).
 2. **What the coefficients and the model get wrong.** A Gauss-Newton / Levenberg-Marquardt fit of
@@ -55,7 +56,7 @@ from mmg.io.plausibility import check_positive
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, whitening
 from surrogate.calibration.index_targets import (
-    PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, Target, facility_procedures, measured_vector, observation_kinds, simulate_indices,
+    PUBLISHED_UNCERTAINTY, STANDARD_UNCERTAINTY, Target, check_neutral_helm, facility_procedures, measured_vector, observation_kinds, simulate_indices,
 )
 
 NU0 = 2.0
@@ -67,12 +68,15 @@ and inflow coefficients. R'_0, t_P and the K_T curve stay at the prior: they set
 which the approach speed already fixes."""
 FD_STEP = 0.5
 """Finite-difference step in prior standard deviations (whitened coordinates)."""
-RUN_STEERING = {"heading_reference": "course", "neutral_helm": True}
+RUN_STEERING = {"heading_reference": "course", "neutral_helm": "balanced"}
 """The default steering of the fitted and predicted runs: each zig-zag checked about its own approach course, each
-run's rudder neutral angle the helm it held on its approach. Both are measured initial conditions of the trial, not
+run's rudder neutral angle the one at which the set runs straight at the helm it held on its approach (the helm itself
+for a set without the single screw's Y'_P0, N'_P0, as the main fit's; with them, the turning set's, the angle that
+balances them there, :func:`mmg.model.forces.straight_trim`). Both are measured initial conditions of the trial, not
 tuned terms; leave-one-run-out over the 13 MARIN and HSVA runs supports them (benchmarks/holdout_cv.py: interval
 score 3.72 against 6.16 for :data:`FACILITY_STEERING`; first overshoots 0.39 against 0.55 deg, advance 0.075
-against 0.133 Lpp)."""
+against 0.133 Lpp; the balanced form with the turning set's N'_P0:
+:data:`surrogate.calibration.index_calibration.TURN_ASYMMETRY`)."""
 FACILITY_STEERING = {"heading_reference": "facility", "neutral_helm": False}
 """Issue 15's steering: each zig-zag about its facility's mean measured heading offset, no neutral helm."""
 RESIDUAL_DOF = 8.0
@@ -192,14 +196,16 @@ def _jacobian(ship, prior, L, z, basis, targets, procedures, step=FD_STEP, **ste
 def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, min_information: float = 1.0,
                 max_directions: int | None = None, passes: int | None = None, max_iterations: int = 6,
                 use_procedure: bool = True, heading_reference: str = RUN_STEERING["heading_reference"],
-                neutral_helm: bool = RUN_STEERING["neutral_helm"], kind_weights: dict | None = None,
+                neutral_helm: bool | str = RUN_STEERING["neutral_helm"], kind_weights: dict | None = None,
                 turn_neutral: bool = False, discrepancy_scaling: float = 0.0,
                 residual_dof: float | None = RESIDUAL_DOF, discrepancy_prior_scale: float = 1.0) -> IndexFit:
     """Fit the coefficients of ``prior`` to the indices of ``targets`` (module docstring).
 
     Steering (:data:`RUN_STEERING`; issue 15's is :data:`FACILITY_STEERING`): ``heading_reference`` about what the
     zig-zags' checks are made (:data:`~surrogate.calibration.index_targets.HEADING_REFERENCES`); ``neutral_helm``
-    each run's delta_0 its approach helm (so delta_0 cannot be fitted with it). Options cross-validation did not
+    each run's delta_0 its approach helm (so delta_0 cannot be fitted with it; ``"balanced"``, the angle at which each
+    sample runs straight at that helm with its own N'_P0, :data:`~surrogate.calibration.index_targets.NEUTRAL_HELMS`,
+    a variant cross-validation did not keep). Options cross-validation did not
     keep (benchmarks/holdout_cv.py), for trying: ``kind_weights``, a factor on the residual weights 1 /
     discrepancy^2 of a kind (e.g. ``{"advance": 3, "tactical_diameter": 3}``); ``turn_neutral``, fit only directions
     that leave the 35 deg turns to both sides at U0 unchanged to first order (the turns keep the prior's prediction);
@@ -216,6 +222,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     if residual_dof is not None:
         residual_dof = check_positive("residual_dof", residual_dof, "degrees of freedom (None: Gaussian residuals)")
     passes = (2 if residual_dof is None else 3) if passes is None else int(passes)
+    check_neutral_helm(neutral_helm)
     if neutral_helm and "delta_0" in prior.names:
         raise ValueError("neutral_helm sets each run's delta_0 to the helm it held on its approach: it cannot be "
                          "fitted too (fit delta_0 with neutral_helm=False, or leave it out of the prior)")
@@ -234,7 +241,7 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     size_ref = {k: float(np.mean(sizes[[kk == k for kk in kinds]])) for k in dict.fromkeys(kinds)}
     rel = np.array([(sizes[i] / size_ref[k]) ** float(discrepancy_scaling) for i, k in enumerate(kinds)])
     factor = np.array([options["kind_weights"].get(k, 1.0) for k in kinds])
-    P = _turn_projector(ship, prior, L, notes) if turn_neutral else np.eye(p)
+    P = _turn_projector(ship, prior, L, notes, steering) if turn_neutral else np.eye(p)
     slopes = partial(_jacobian, ship, prior, L, targets=targets, procedures=procedures, **steering)
     z, V = np.zeros(p), np.zeros((p, 0))
     u = np.ones(len(kinds))
@@ -269,13 +276,15 @@ def index_sizes(values: np.ndarray, kinds) -> np.ndarray:
     return np.where(np.isfinite(v), np.maximum(v, floor), floor)
 
 
-def _turn_projector(ship, prior, L, notes) -> np.ndarray:
+def _turn_projector(ship, prior, L, notes, steering) -> np.ndarray:
     """The projector onto the directions (whitened) that leave the 35 deg turns to both sides at U0 unchanged to
-    first order: the null space of the turns' sensitivities, each in units of its published uncertainty."""
+    first order: the null space of the turns' sensitivities, each in units of its published uncertainty. The turns
+    start from a straight approach at zero helm, steered as the fit's runs (``steering``: with a balanced neutral
+    helm, the set's propeller moment is balanced there as in the runs)."""
     p = len(prior.names)
     probes = [Target(f"35 deg turn to {side}", "probe", "turning", 35.0, None, side, ship.particulars.U0,
-                     (math.nan, math.nan), None) for side in ("port", "starboard")]
-    _, G, _ = _jacobian(ship, prior, L, np.zeros(p), np.eye(p), probes, None)
+                     (math.nan, math.nan), None, approach_rudder_deg=0.0) for side in ("port", "starboard")]
+    _, G, _ = _jacobian(ship, prior, L, np.zeros(p), np.eye(p), probes, None, **steering)
     G = np.nan_to_num(G) / np.array([PUBLISHED_UNCERTAINTY[k] for t in probes for k in t.kinds])[:, None]
     Ug, sg, _ = np.linalg.svd(G.T, full_matrices=False)
     Ug = Ug[:, sg > 1e-9 * max(sg.max(), 1e-300)]

@@ -18,13 +18,14 @@ from typing import Sequence
 import numpy as np
 import xarray as xr
 
-from mmg.coefficients import Coefficients
+from mmg.coefficients import NEUTRAL_TRIM, Coefficients
 from mmg.indices.columns import index_columns
 from mmg.indices.run import execute_time
 from mmg.manoeuvres.dispatch import indices
 from mmg.manoeuvres.zigzag import ZigZag
 from mmg.manoeuvres.procedure import Procedure, measure_procedure
 from mmg.manoeuvres.registry import from_attrs
+from mmg.model.forces import balancing_neutral_angle
 from mmg.ship import Ship
 from mmg.simulation.simulate import simulate
 
@@ -166,23 +167,41 @@ def _steered(t: Target, procedures, heading_reference: str):
     return proc.zigzag(t.rudder_deg, t.heading_deg, first=t.first, overshoots=2)
 
 
+NEUTRAL_HELMS = (False, True, "balanced")
+"""The runs' rudder neutral angle in an index fit: the set's (False), each run's approach helm (True), or the angle at
+which each coefficient sample runs straight at that helm with its propeller moment (``"balanced"``)."""
+
+
+def check_neutral_helm(neutral_helm) -> None:
+    """Refuse a ``neutral_helm`` that is not one of :data:`NEUTRAL_HELMS`."""
+    if not any(neutral_helm is h or (isinstance(h, str) and neutral_helm == h) for h in NEUTRAL_HELMS):
+        raise ValueError(f"neutral_helm must be False, True or 'balanced', got {neutral_helm!r}")
+
+
 def simulate_indices(ship: Ship, coefficients: Coefficients, targets: Sequence[Target],
                      procedures: dict[str, Procedure] | None = None, heading_reference: str = "facility",
-                     neutral_helm: bool = False) -> tuple[np.ndarray, np.ndarray]:
+                     neutral_helm: bool | str = False) -> tuple[np.ndarray, np.ndarray]:
     """Indices ``(sample, observation)`` of every target for every coefficient sample, and the
     ``(sample, target)`` divergence flags (a diverged sample's indices are NaN). One batched
     simulation per target, at its approach speed; zig-zags steered by ``procedures[facility]``
     (``"*"`` for an unknown facility; None: the standard zig-zag), about the run's own course or the facility's
     mean offset (``heading_reference``, :data:`HEADING_REFERENCES`). ``neutral_helm``: each run's rudder neutral
-    angle delta_0 is the rudder it held on its approach (:attr:`Target.approach_rudder_deg`), replacing the set's."""
+    angle delta_0 is the rudder it held on its approach (:attr:`Target.approach_rudder_deg`), replacing the set's;
+    ``"balanced"``: the neutral angle at which each sample runs straight at that helm with its own propeller moment
+    N'_P0 (:func:`mmg.model.forces.balancing_neutral_angle`; the approach helm where N'_P0 = 0), so that the moment
+    is not counted on top of the helm that balanced it (:data:`NEUTRAL_HELMS`)."""
     if heading_reference not in HEADING_REFERENCES:
         raise ValueError(f"heading_reference must be one of {', '.join(HEADING_REFERENCES)}, got {heading_reference!r}")
+    check_neutral_helm(neutral_helm)
     columns, flags = [], []
     for t in targets:
         at_speed = ship.with_particulars(U0=t.approach_speed)
         batch = coefficients
         if neutral_helm and t.approach_rudder_deg is not None:
-            batch = coefficients.replace(delta_0=math.radians(t.approach_rudder_deg))
+            helm = math.radians(t.approach_rudder_deg)
+            d0 = helm if neutral_helm is True else balancing_neutral_angle(at_speed.particulars, coefficients.columns(),
+                                                                           helm)
+            batch = coefficients.replace(delta_0=d0, **({NEUTRAL_TRIM: 0.0} if NEUTRAL_TRIM in coefficients else {}))
         traj = simulate(at_speed, batch, _steered(t, procedures, heading_reference))
         values = _measured(traj, t.manoeuvre)
         diverged = np.asarray(traj["diverged"].values, dtype=bool)

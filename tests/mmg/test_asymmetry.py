@@ -120,3 +120,42 @@ def test_the_virtual_tank_refuses_to_mirror_an_asymmetric_ship(l7):
 
     with pytest.raises(ValueError, match="delta_0, Y_P0, N_P0 nonzero"):
         virtual_captive_test(l7, coefficients=l7.coefficients.replace(**ASYM), negative="mirrored")
+
+
+
+def test_a_balancing_neutral_angle_trims_the_ship_straight_at_the_helm(l7):
+    """At the trim's sway and neutral angle the total side force and yaw moment vanish at r = 0 with the rudder at the
+    helm, by the force model itself; a set without propeller terms keeps the helm as its neutral angle."""
+    p = l7.particulars
+    batch = _batch(l7, n=4).replace(N_P0=np.array([-0.0174, -0.005, 0.0, 0.01]),
+                                    Y_P0=np.array([0.02, 0.0, 0.0, -0.01]))
+    c = batch.columns()
+    for helm_deg in (0.0, 1.16, -2.0):
+        helm = math.radians(helm_deg)
+        v, d0 = forces.straight_trim(p, c, helm)
+        assert d0[2] == helm and v[2] == 0.0  # no propeller terms: the helm is the neutral angle itself
+        assert np.all(np.sign(d0 - helm)[[0, 1, 3]] == [-1, -1, 1])  # a port moment: the neutral angle to port
+        at = {**c, "delta_0": d0}
+        f = force_components(np.full(4, p.U0), v, np.zeros(4), np.full(4, helm), forces.self_propulsion_rps(p, at),
+                             p, at)
+        scale = p.Lpp * float(np.max(f.T_P))
+        np.testing.assert_allclose(f.total().N, 0.0, atol=1e-9 * scale)
+        np.testing.assert_allclose(f.total().Y, 0.0, atol=1e-9 * scale / p.Lpp)
+        assert np.all(np.abs(f.N_P[[0, 1, 3]]) > 1e-3 * p.Lpp * f.T_P[[0, 1, 3]])  # and there was a moment to trim
+        assert np.all(np.abs(v) < 0.01 * p.U0)  # at a drift of a fraction of a degree
+
+
+def test_a_trim_rule_derives_each_samples_neutral_angle_in_the_simulation(l7):
+    """neutral_angle_trim = 1 (mmg.coefficients.NEUTRAL_TRIM): the simulation takes each sample's delta_0 as the angle
+    that trims it straight at zero helm, the same trajectory as that angle given; 0 leaves delta_0 as given, and a
+    value in between, a rule varied as if it were a coefficient, is refused."""
+    from mmg.coefficients import NEUTRAL_TRIM
+
+    batch = _batch(l7, n=3).replace(N_P0=np.array([-0.0174, -0.01, 0.005]))
+    trimmed = forces.balancing_neutral_angle(l7.particulars, batch.columns(), 0.0)
+    ruled = simulate(l7, batch.replace(**{NEUTRAL_TRIM: np.array([1.0, 1.0, 0.0])}), Turning(35, until_heading_deg=90))
+    given = simulate(l7, batch.replace(delta_0=np.array([trimmed[0], trimmed[1], 0.0])), Turning(35, until_heading_deg=90))
+    for name in STATE:
+        np.testing.assert_array_equal(ruled[name].values, given[name].values)
+    with pytest.raises(ValueError, match=NEUTRAL_TRIM):
+        simulate(l7, batch.replace(**{NEUTRAL_TRIM: 0.5}), Turning(35, until_heading_deg=90))

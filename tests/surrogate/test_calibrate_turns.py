@@ -8,7 +8,7 @@ import pytest
 from mmg.io import coeffile
 from mmg.io.data_paths import data_dir
 from surrogate.calibration.captive_prior import CaptivePrior
-from surrogate.calibration.index_calibration import calibration_prior, run_index_calibration
+from surrogate.calibration.index_calibration import calibration_prior, run_index_calibration, turn_calibration_prior
 from surrogate.calibration.index_fit import fit_indices
 from surrogate.calibration.index_prediction import predict_targets
 from surrogate.calibration.index_targets import target_of
@@ -38,7 +38,9 @@ def test_turns_come_from_the_turn_neutral_fit_and_the_file_holds_it(l7, measured
     base = calibration_prior(prior, l7)
     fitted = [targets[n] for n in FIT]
     plain = fit_indices(l7, fitted, base, **QUICK)
-    neutral = fit_indices(l7, fitted, base, turn_neutral=True, **QUICK)
+    # the turning set's prior adds the HMRI N'_P0 (TURN_ASYMMETRY), balanced at each run's approach helm
+    neutral = fit_indices(l7, fitted, turn_calibration_prior(prior, l7), turn_neutral=True, **QUICK)
+    assert "N_P0" in neutral.names and "N_P0" not in plain.names
     for fit, runs, which in ((plain, ["zz_-20"], "main"), (neutral, ["tc_-35"], "turning")):
         expected = predict_targets(l7, fit, [targets[n] for n in runs], n_samples=20, seed=2).rows
         got = [r for r in report["predicted"] if r["run"] in runs]
@@ -51,6 +53,11 @@ def test_turns_come_from_the_turn_neutral_fit_and_the_file_holds_it(l7, measured
     np.testing.assert_array_equal([cf.values[n] for n in plain.names], plain.mean)
     turn = cf.for_manoeuvre("turning", str(out))
     np.testing.assert_array_equal([turn.values[n] for n in neutral.names], neutral.mean)
+    # a simulation from the file derives each sample's delta_0 (neutral_angle_trim); delta_0 is its mean's value
+    from mmg.model.forces import balancing_neutral_angle
+
+    assert turn.values["neutral_angle_trim"] == 1.0 and "neutral_angle_trim" not in cf.values
+    assert turn.values["delta_0"] == balancing_neutral_angle(l7.particulars, neutral.coefficients().columns(), 0.0)[0]
     # the reader gives the symmetric part of a [covariance] (the fit's is symmetric to rounding only)
     np.testing.assert_allclose(turn.covariance[1], 0.5 * (neutral.covariance + neutral.covariance.T), rtol=1e-15, atol=0)
     assert dict(turn.discrepancy) == pytest.approx(neutral.discrepancy, rel=1e-15)

@@ -226,6 +226,42 @@ def test_neutral_helm_cannot_be_fitted_as_delta_0_too(l7, synthetic):
         fit_indices(l7, targets[:2], with_delta_0)
 
 
+def test_a_balanced_neutral_helm_trims_each_sample_at_the_runs_approach_helm(l7, synthetic):
+    """neutral_helm='balanced': without propeller terms the approach helm itself, bit for bit; with N'_P0, each run
+    simulated with the neutral angle that trims that sample straight at the run's helm and approach speed."""
+    from dataclasses import replace
+
+    from mmg.model.forces import balancing_neutral_angle
+    from surrogate.calibration.index_targets import simulate_indices
+
+    _, prior, targets = synthetic
+    turn = replace(targets[-1], approach_rudder_deg=1.0, approach_speed=0.9 * l7.particulars.U0)
+    base = prior.base.repeat(2)
+    assert np.array_equal(simulate_indices(l7, base, [turn], neutral_helm="balanced")[0],
+                          simulate_indices(l7, base, [turn], neutral_helm=True)[0])
+    moment = base.replace(N_P0=np.array([-0.0174, 0.008]))
+    at_speed = l7.with_particulars(U0=turn.approach_speed).particulars
+    d0 = balancing_neutral_angle(at_speed, moment.columns(), math.radians(1.0))
+    balanced = simulate_indices(l7, moment, [turn], neutral_helm="balanced")[0]
+    assert np.array_equal(balanced, simulate_indices(l7, moment.replace(delta_0=d0), [turn])[0])
+    assert not np.allclose(balanced, simulate_indices(l7, moment, [turn], neutral_helm=True)[0], rtol=1e-3)
+    with pytest.raises(ValueError, match="neutral_helm"):
+        simulate_indices(l7, base, [turn], neutral_helm="sideways")
+
+
+def test_turn_asymmetry_needs_a_turning_set_and_the_balanced_helm():
+    from surrogate.calibration.index_calibration import TURN_ASYMMETRY, check_turn_asymmetry
+
+    check_turn_asymmetry(TURN_ASYMMETRY, "turn-neutral", {})  # calibrate's defaults
+    check_turn_asymmetry((), "calibrated", {"neutral_helm": False})
+    with pytest.raises(ValueError, match="turning set"):
+        check_turn_asymmetry(TURN_ASYMMETRY, "calibrated", {})
+    with pytest.raises(ValueError, match="balanced"):
+        check_turn_asymmetry(TURN_ASYMMETRY, "turn-neutral", {"neutral_helm": True})
+    with pytest.raises(ValueError, match="Y_P0, N_P0"):
+        check_turn_asymmetry(("delta_0",), "turn-neutral", {})
+
+
 def test_facility_transfer_is_one_facility_fitted_predicting_the_other(l7, synthetic):
     """The transfer's rows are a direct fit of facility A's runs alone predicting facility B's runs, each row with its
     error in per cent of B's measured value; a facility with no run is refused, naming the facilities there are."""
