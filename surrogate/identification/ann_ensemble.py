@@ -10,6 +10,8 @@ validation loss (its best weights are kept).
 
 from __future__ import annotations
 
+import functools
+
 import numpy as np
 
 DEVICES = ("cpu", "cuda", "auto")
@@ -30,6 +32,25 @@ def resolve_device(device: str) -> str:
     if device == "cuda" and not torch.cuda.is_available():
         raise RuntimeError("device='cuda' requested but torch finds no CUDA device (use device='cpu' or 'auto')")
     return device
+
+
+@functools.cache
+def _eager_lbfgs():
+    """torch.optim.LBFGS with its ``add_param_group`` and ``zero_grad`` called as plain functions.
+
+    torch.optim wraps both in ``torch._disable_dynamo``, which only keeps torch.compile from tracing into them, and
+    whose first call imports ``torch._dynamo`` to do so (sympy, the inductor's configuration: about 2 s of CPU, the
+    most of the ANN's fit after the training itself). Nothing here is compiled, so the functions the wrappers hold
+    (``functools.wraps``' ``__wrapped__``) do exactly the same, and L-BFGS's own ``step`` (under ``torch.no_grad``)
+    never imports it. Where a torch version wraps them otherwise (no ``__wrapped__``), its own methods stay."""
+    import torch
+
+    def plain(method):
+        return getattr(method, "__wrapped__", method)
+
+    return type("EagerLBFGS", (torch.optim.LBFGS,), {
+        "add_param_group": plain(torch.optim.Optimizer.add_param_group),
+        "zero_grad": plain(torch.optim.Optimizer.zero_grad)})
 
 
 def _validation_masks(group_of_row: np.ndarray, n_members: int, fraction: float, rng) -> np.ndarray:
@@ -77,11 +98,9 @@ def train_ensemble(x, y, group_of_row, *, hidden=(32,), n_members=8, max_epochs=
 def _train_lbfgs(nets: "_Ensemble", max_epochs, patience, weight_decay) -> int:
     """Full-batch L-BFGS on the sum of the independent losses (the networks share only the line search);
     early stopping is checked after every ``LBFGS_ITERATIONS`` iterations. Returns the last epoch run."""
-    import torch
-
     params = nets.params
-    opt = torch.optim.LBFGS(params, lr=1.0, max_iter=LBFGS_ITERATIONS, history_size=50,
-                            line_search_fn="strong_wolfe", tolerance_grad=0.0, tolerance_change=0.0)
+    opt = _eager_lbfgs()(params, lr=1.0, max_iter=LBFGS_ITERATIONS, history_size=50,
+                         line_search_fn="strong_wolfe", tolerance_grad=0.0, tolerance_change=0.0)
 
     def closure():
         opt.zero_grad()
