@@ -53,6 +53,7 @@ from reports.job.stages import Stages
 from reports.provenance import Provenance
 from reports.vocabulary import METHOD_NAMES, TURNING_35
 from uq.campaign.executors import Executor
+from uq.campaign.workers import one_blas_thread
 
 ZIGZAG_MONTECARLO_STAGES = 2 * 2
 """The zig-zag Monte Carlo stages: the 10/10 and the 20/20, each over the box and the least-squares posterior."""
@@ -177,7 +178,10 @@ def run_report(
     side = {}
     # while the SVM and the ANN fit on their threads, the lane takes what needs only the least-squares set: the
     # held-out predictions, then the design and environment studies (the ANN's thread alone leaves a core free)
-    with Identification(inputs, config, stage, progress) as identification, second_lane(workers, scheduler) as lane:
+    # BLAS on one thread here too, as in the pool's workers (uq.campaign.workers.one_blas_thread): the job's processes
+    # and threads keep the cores busy
+    with one_blas_thread(), Identification(inputs, config, stage, progress) as identification, \
+            second_lane(workers, scheduler) as lane:
         lsq = identification.identified("lsq")
         if compiling is not None:
             compiling.wait()

@@ -71,6 +71,17 @@ def local_workers(requested: int | None) -> int:
     return requested
 
 
+def one_blas_thread():
+    """BLAS on one thread in this process from now on (and the limit, which restores the previous threads as a
+    context manager). The pool has a worker per core already and its matrices are small (a Sobol bootstrap's, a
+    least-squares fit's): a BLAS thread of its own only takes a core from another process, and OpenBLAS's threads
+    spin while they wait for the next call. In the main job that spin was about 7 core-seconds of 75 (a Sobol
+    analysis 7x slower under load); the job's files are byte-identical without it."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=1, user_api="blas")
+
+
 def process_identity(pid: int) -> tuple[int, float]:
     """``(pid, start time)``: a process told apart from a later one given the same pid."""
     import psutil
@@ -95,10 +106,11 @@ def _watch_main(identity: tuple[int, float]) -> None:
 
 
 def start_worker(main: tuple[int, float]) -> None:
-    """A pool worker's initializer: leave SIGINT and SIGTERM to the main process ``main`` (its identity), and
-    exit when it is gone."""
+    """A pool worker's initializer: leave SIGINT and SIGTERM to the main process ``main`` (its identity), exit
+    when it is gone, and keep BLAS to one thread (:func:`one_blas_thread`)."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    one_blas_thread()
     threading.Thread(target=_watch_main, args=(main,), name="uq-watch-main", daemon=True).start()
 
 
