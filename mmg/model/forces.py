@@ -242,6 +242,8 @@ def straight_trim(p: Particulars, c, helm, U0: float | None = None, iterations: 
     u, r = np.full(shape, U0), np.zeros(shape)
     f = force_components(u, r, r, np.full(shape, np.pi / 2), n_P, p, {**c, "delta_0": np.zeros(shape)})
     balanced = (f.Y_P == 0.0) & (f.N_P == 0.0)
+    if np.all(balanced):  # no propeller terms anywhere (the main fit's sets): the helm itself, without Newton's steps
+        return np.zeros(shape), np.array(helm)
     with np.errstate(invalid="ignore"):
         d0 = helm - np.arcsin(f.N_P / ((c["x_R"] + c["a_H"] * c["x_H"]) * p.Lpp * f.F_N * np.cos(helm)))
     v = np.zeros(shape)
@@ -258,6 +260,8 @@ def straight_trim(p: Particulars, c, helm, U0: float | None = None, iterations: 
         with np.errstate(invalid="ignore", divide="ignore"):
             step = np.linalg.solve(J, F[..., None])[..., 0]
         v, d0 = v - step[..., 0], d0 - step[..., 1]
+        if np.all(np.abs(step[..., 1]) <= 1e-15) and np.all(np.abs(step[..., 0]) <= 1e-15 * U0):
+            break  # converged to rounding (from the moment's closed form: four steps)
     return np.where(balanced, 0.0, v), np.where(balanced, helm, d0)
 
 
