@@ -8,7 +8,8 @@ calibrated coefficient outside its plausibility range (:mod:`mmg.io.plausibility
 (``[plausibility]``).
 
 The turns are predicted per kind by default (:data:`DEFAULT_TURNS`): from a second fit of the same runs in which only
-the directions that leave the 35 deg turns unchanged are fitted, the zig-zags from the calibrated set. The file holds
+the directions that leave the 35 deg turns unchanged are fitted, its prior with the propeller's yaw moment N'_P0
+(:data:`TURN_ASYMMETRY`, balanced at each run's approach helm), the zig-zags from the calibrated set. The file holds
 that second set as ``[manoeuvre_sets.turning]`` (:mod:`mmg.io.coeffile`), which every turning circle simulated from
 the file takes (``mmguq simulate``, ``montecarlo`` and ``sobol --from``); every other manoeuvre takes the main set.
 """
@@ -238,8 +239,8 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     """Fit ``fit_runs`` (names or files, :func:`mmg.io.runs.find_run`), predict ``predict_runs``
     with bands; write the calibrated set to ``out``. Returns a plain report (JSON-ready).
 
-    ``asymmetry``: the single screw's terms to fit as well (:func:`calibration_prior`; none by default: cross-
-    validation does not keep them); ``fit_options``: keyword arguments of
+    ``asymmetry``: the single screw's terms to fit as well, in both fits (:func:`calibration_prior`; none by default:
+    cross-validation does not keep them in the main fit, :data:`TURN_ASYMMETRY`); ``fit_options``: keyword arguments of
     :func:`~surrogate.calibration.index_fit.fit_indices` (its steering defaults to
     :data:`~surrogate.calibration.index_fit.RUN_STEERING`); ``unmeasured``: the discrepancy rule of an index kind
     no fitted run measured (:func:`~surrogate.calibration.index_prediction.unmeasured_discrepancy`); ``turns``: how
