@@ -203,9 +203,9 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
 
     Steering (:data:`RUN_STEERING`; issue 15's is :data:`FACILITY_STEERING`): ``heading_reference`` about what the
     zig-zags' checks are made (:data:`~surrogate.calibration.index_targets.HEADING_REFERENCES`); ``neutral_helm``
-    each run's delta_0 its approach helm (so delta_0 cannot be fitted with it; ``"balanced"``, the angle at which each
-    sample runs straight at that helm with its own N'_P0, :data:`~surrogate.calibration.index_targets.NEUTRAL_HELMS`,
-    a variant cross-validation did not keep). Options cross-validation did not
+    each run's delta_0 set from its approach helm, so delta_0 cannot be fitted with it (``"balanced"``, the default:
+    the angle at which each sample runs straight at that helm with its own Y'_P0, N'_P0, the helm itself without
+    them; True: the helm itself whatever the set; :data:`~surrogate.calibration.index_targets.NEUTRAL_HELMS`). Options cross-validation did not
     keep (benchmarks/holdout_cv.py), for trying: ``kind_weights``, a factor on the residual weights 1 /
     discrepancy^2 of a kind (e.g. ``{"advance": 3, "tactical_diameter": 3}``); ``turn_neutral``, fit only directions
     that leave the 35 deg turns to both sides at U0 unchanged to first order (the turns keep the prior's prediction);
