@@ -216,16 +216,15 @@ def self_propulsion_rps(p: Particulars, c, U0: float | None = None, external_X=0
     return np.asarray(n, dtype=float)
 
 
-
 def balancing_neutral_angle(p: Particulars, c, helm, U0: float | None = None) -> np.ndarray:
     """The rudder neutral angle delta_0 [rad] (per sample) of :func:`straight_trim`."""
     return straight_trim(p, c, helm, U0)[1]
 
 
 def straight_trim(p: Particulars, c, helm, U0: float | None = None, iterations: int = 6):
-    """(v [m/s], delta_0 [rad]) per sample: the rudder neutral angle at which the ship runs straight and steady at U0 with the
-    rudder at ``helm`` [rad] and the propeller at its self-propulsion point: r = 0 and Y = N = 0 at some small sway
-    v. It makes a set's propeller side force and moment (Y'_P0, N'_P0) and a measured approach helm agree: the helm
+    """(v [m/s], delta_0 [rad]) per sample: the rudder neutral angle at which the ship runs straight and steady at U0
+    with the rudder at ``helm`` [rad] and the propeller at its self-propulsion point: r = 0 and Y = N = 0 at some
+    small sway v. It makes a set's propeller side force and moment (Y'_P0, N'_P0) and a measured approach helm agree: the helm
     that held the approach straight balanced them, so they are not applied on top of it.
 
     Newton's method on (v, delta_0), from v = 0 and the neutral angle that balances the moment alone at v = 0 (there

@@ -139,13 +139,15 @@ def simulate(
     if batch.n_samples == 0:
         raise ValueError("simulate: the coefficient batch holds no coefficient samples (a batch of 0); nothing to run")
     run = resolve(environment, ship, batch)
-    if run.coefficients is not batch and force_model is not mmg_forces:
-        raise ValueError("the shallow-water corrections apply to the MMG coefficient set (mmg_forces), not to "
-                         f"{getattr(force_model, '__name__', force_model)}: give that model deep water")
     coef = with_neutral_trim(p, run.coefficients)  # a derived delta_0, per sample (mmg.coefficients.NEUTRAL_TRIM)
-    if coef is not run.coefficients and force_model is not mmg_forces:
-        raise ValueError("a neutral-angle trim (neutral_angle_trim = 1) is the MMG force model's (mmg_forces), not "
-                         f"{getattr(force_model, '__name__', force_model)}'s: give that model delta_0 itself")
+    if force_model is not mmg_forces:  # both change the MMG coefficient set, which another model does not read
+        name = getattr(force_model, "__name__", force_model)
+        if run.coefficients is not batch:
+            raise ValueError("the shallow-water corrections apply to the MMG coefficient set (mmg_forces), not to "
+                             f"{name}: give that model deep water")
+        if coef is not run.coefficients:
+            raise ValueError("a neutral-angle trim (neutral_angle_trim = 1) is the MMG force model's (mmg_forces), "
+                             f"not {name}'s: give that model delta_0 itself")
     manoeuvre = Turning() if manoeuvre is None else manoeuvre
     m = manoeuvre.prepared(p.Lpp, p.U0)  # for its duration and attributes
     for name, value, unit in (("save_interval", save_interval, "s"), ("time_limit", time_limit, "s"),
