@@ -28,6 +28,9 @@ propeller is considered", Y&Y 2015 Sec. 2.2); they are the zero-rudder terms Y_*
 (its eqs. 10-11; Abkowitz 1964), carried by the loading, as the VMMs of Alexandersson et al. 2022 (Ocean Eng.
 266:112940) keep Y_0, N_0 for a single screw. A set without them has them at 0, the symmetric Y&Y model bit for bit;
 they are not in :data:`PARAMETERS`, so every existing set, file and space is unchanged."""
+PROPELLER_TERMS = ASYMMETRY[1:]
+"""The asymmetry's propeller terms, Y'_P0 and N'_P0: what a set's straight trim balances
+(:data:`NEUTRAL_TRIM`) and what calibrate's turning set may add (``--turn-asymmetry``)."""
 
 EXTENSION_DEFAULTS = {
     "astern_thrust_factor": 1.0,

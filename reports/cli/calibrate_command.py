@@ -99,12 +99,14 @@ def _asymmetry_terms(text: str | None) -> tuple[str, ...]:
 
 def _turn_asymmetry_terms(text: str) -> tuple[str, ...]:
     """``--turn-asymmetry``: the single screw's terms of the turning set's prior (Y_P0, N_P0), or ``none``."""
+    from mmg.coefficients import PROPELLER_TERMS
+
     if text.strip().lower() == "none":
         return ()
     terms = tuple(_names(text))
-    wrong = [t for t in terms if t not in ("Y_P0", "N_P0")]
+    wrong = [t for t in terms if t not in PROPELLER_TERMS]
     if wrong or not terms:
-        raise UsageError(f"--turn-asymmetry takes Y_P0, N_P0 (comma-separated) or none, got {text!r}")
+        raise UsageError(f"--turn-asymmetry takes {', '.join(PROPELLER_TERMS)} (comma-separated) or none, got {text!r}")
     return terms
 
 

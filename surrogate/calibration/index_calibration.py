@@ -20,7 +20,7 @@ from typing import Sequence
 
 import numpy as np
 
-from mmg.coefficients import ASYMMETRY, NEUTRAL_TRIM
+from mmg.coefficients import ASYMMETRY, NEUTRAL_TRIM, PROPELLER_TERMS
 from mmg.io.plausibility import check_identified, implausible_coefficients, plausibility_table
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
@@ -125,9 +125,10 @@ def check_turn_asymmetry(turn_asymmetry: Sequence[str], turns: str, fit_options:
     """Refuse turn asymmetry terms where no turning set takes them (``turns="calibrated"``) or where each run's neutral
     angle is not balanced against them (a neutral helm other than ``"balanced"``: the moment would act on top of the
     approach helm that balanced it, or, with no neutral helm, on a straight approach that never held it)."""
-    unknown = [n for n in turn_asymmetry if n not in ASYMMETRY or n == "delta_0"]
+    unknown = [n for n in turn_asymmetry if n not in PROPELLER_TERMS]
     if unknown:
-        raise ValueError(f"turn asymmetry terms are the single screw's Y_P0, N_P0, got {', '.join(unknown)}")
+        raise ValueError(f"turn asymmetry terms are the single screw's {', '.join(PROPELLER_TERMS)}, got "
+                         f"{', '.join(unknown)}")
     if not turn_asymmetry:
         return
     if turns == "calibrated":
@@ -154,7 +155,7 @@ def turning_set(turn_fit: IndexFit, ship: Ship) -> dict:
     angle at which it runs straight at zero helm, as each fitted run did at its approach helm); its delta_0 is that
     angle at the mean, for a reader that does not apply the rule."""
     values = {n: float(v) for n, v in zip(turn_fit.names, turn_fit.mean)}
-    if turn_fit.steering.get("neutral_helm") == "balanced" and {"Y_P0", "N_P0"} & set(turn_fit.names):
+    if turn_fit.steering.get("neutral_helm") == "balanced" and set(PROPELLER_TERMS) & set(turn_fit.names):
         from mmg.model.forces import balancing_neutral_angle
 
         mean = turn_fit.coefficients()
