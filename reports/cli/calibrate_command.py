@@ -215,7 +215,7 @@ def add_calibrate_parser(sub) -> None:
     cal.add_argument("--prior-std", type=float, default=None,
                      help="replay: relative prior standard deviation (default 0.1)")
     cal.add_argument("--samples", type=int, default=None,
-                     help="posterior samples for the prediction bands (default: 1000 with --method indices, 200 with "
+                     help="posterior samples for the prediction bands (default: 4000 with --method indices, 200 with "
                           "replay)")
     cal.add_argument("--seed", type=int, default=1, help="seed of the posterior samples")
     cal.add_argument("--out", type=Path, default=None, help="calibrated coefficient set (.toml)")

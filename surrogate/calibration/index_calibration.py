@@ -42,7 +42,9 @@ at 3, 3.14 at 2 (with 200 draws 3.01, 3.14, 3.19; 3.05, 3.06, 3.27). At 2.5 the 
 deg off (0.39 / 0.52 at 2, 0.37 / 0.53 at 3; Gaussian at 2.5 0.39 / 0.48), their bands' median half-width 2.7-2.8x
 that. Before the 95 % reading (the ± a
 standard deviation) it was chosen the same way: 3.87 at 2.5 with Student-t residuals, 4.12 at 3, 4.63 at 2. Issue 15
-chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1)."""
+chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1). With the turning set's
+N'_P0 and the balanced neutral helm (:data:`TURN_ASYMMETRY`) and 4000 draws a band, the mean over band seeds 1 / 2 / 3
+is 2.88 at 2.5 with Student-t residuals, 3.00 at 3, 2.96 at 2; Gaussian 2.88 at 2.5, 2.90 at 3, 3.04 at 2."""
 
 
 DEFAULT_TURNS = "turn-neutral"

@@ -93,7 +93,10 @@ read as 95 % (:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`, the 
 with 1000 draws a band 2.94 / 2.73 / 2.81 against 2.92 / 2.87 / 2.88 Gaussian (mean 2.83 against 2.89; with 200
 draws 3.01 against 3.05), first overshoots 0.38 against 0.39 deg, second 0.52 against 0.48; kept on that mean (a
 nested leave-one-run-out with 200 draws chose Gaussian residuals at prior scale 3 in 10 of 13 folds;
-benchmarks/README.md)."""
+benchmarks/README.md). With the turning set's N'_P0, the balanced neutral helm and 4000 draws a band it is a tie:
+2.88 / 2.87 / 2.90 against 2.90 / 2.89 / 2.85 Gaussian (means 2.882 and 2.880, a difference a tenth of either's
+spread over the seeds), first overshoots 0.377 against 0.392 deg, second 0.518 against 0.485, coverage 0.92 against
+0.96; kept, as a tie changes no default."""
 
 
 @dataclass

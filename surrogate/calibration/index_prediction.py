@@ -39,14 +39,16 @@ class IndexPrediction:
         return pd.DataFrame(self.rows)
 
 
-BAND_SAMPLES = 1000
+BAND_SAMPLES = 4000
 """Posterior draws per predicted run for its band (``predict_targets``, calibrate's ``--samples``). The band's ends
 are the 2.5 % and 97.5 % quantiles of the draws, parameter plus a Student-t discrepancy of few degrees of freedom:
 from n draws each end is off by about sqrt(p (1 - p) / n) / f(q), 0.19 standard deviations of a normal at n = 200,
-0.085 at 1000, and a t's tail more. With 1000 the held-out interval score of calibrate's default (leave-one-run-out
-over the 13 MARIN and HSVA runs, benchmarks/holdout_cv.py) is 2.94 / 2.73 / 2.81 at band seeds 1 / 2 / 3 against
-3.29 / 2.82 / 2.93 with 200, the six candidates' seed-to-seed spread at most 0.21 against 0.72; a calibrate of 12 runs
-takes 13.5 s against 10.9 s."""
+0.085 at 1000, 0.043 at 4000, and a t's tail more. Chosen by how much the held-out scores of calibrate's default
+(leave-one-run-out over the 13 MARIN and HSVA runs, benchmarks/holdout_cv.py) move with the band seed alone
+(1 / 2 / 3): with 4000 draws the interval score is 2.88 / 2.87 / 2.90 and the coverage 0.92 at each seed; with
+1000, 2.92 / 2.72 / 2.77 and 0.92 / 1.00 / 0.96 (MARIN's two first overshoots lie within 0.08 deg of their bands'
+lower ends, inside or outside as the draws fall); with 200, 3.29 / 2.82 / 2.93 (an earlier default). A calibrate of
+12 runs takes 24-25 s against 18-20 s with 1000 draws."""
 UNMEASURED_RULES = ("published", "ratio", "zero")
 """What discrepancy an index kind gets that no fitted run measured (:func:`unmeasured_discrepancy`)."""
 

@@ -153,12 +153,12 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
     assert "+-1 deg, +-0.1 Lpp read as expanded uncertainties at 95 %, coverage factor 2" in pooled["rule"]
     assert main(["montecarlo", "--from", str(out), "--manoeuvre", "zigzag", "--n", "8", "--chunk-size", "8",
                  "--workers", "1", "--no-progress", "--out", str(tmp_path / "mc.nc")]) == 0
-    # without --samples a band takes calibrate's 1000 draws (BAND_SAMPLES), each row says how many it had
+    # without --samples a band takes calibrate's 4000 draws (BAND_SAMPLES), each row says how many it had
     capsys.readouterr()
     assert main(["calibrate", "--free-running", str(folder), "--fit", "run0,run1", "--predict", "run2", "--prior",
                  str(prior_file), "--prior-scale", "1", "--json"]) == 0
     rows = json.loads(capsys.readouterr().out)["predicted"]
-    assert [r["band_samples"] for r in rows] == [1000, 1000] and all(r["band_kind"] == "interval" for r in rows)
+    assert [r["band_samples"] for r in rows] == [4000, 4000] and all(r["band_kind"] == "interval" for r in rows)
     assert main(["calibrate", "--fit", "nonexistent_run"]) == 2
     assert "not found" in capsys.readouterr().err
 
