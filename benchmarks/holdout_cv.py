@@ -31,7 +31,7 @@ the neutral angle at which each sample runs straight at that helm with its own p
 a fit: the moment is not counted on top of the helm that balanced it); ``NAME@turn-neutral``,
 only directions that leave the 35 deg turns unchanged are fitted; ``NAME@scaled<g>``, the discrepancy scales with the
 index's size to the power g; ``NAME@t<nu>``, Student-t residuals with nu degrees of freedom (every other variant's
-are Gaussian, the earlier fit; :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
+are Gaussian, calibrate's default: :data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`); ``NAME@dprior<f>``, the
 discrepancy prior's standard deviation f times the published figures' standard uncertainty (``@dprior2``: the ± read
 as a standard deviation, the fit before the 95 % reading); ``NAME@plausible``, the prior truncated to the
 merchant-hull plausibility ranges (:func:`~surrogate.calibration.captive_prior.plausible_prior`); ``NAME@per-kind``, the zig-zags
@@ -81,15 +81,17 @@ TURN_KINDS = ("advance", "tactical_diameter")
 ASYMMETRY_TAGS = {"delta0": ("delta_0",), "NP0": ("N_P0",), "YP0-NP0": ("Y_P0", "N_P0"), "asym": ("delta_0", "Y_P0", "N_P0")}
 """The single screw's terms of a ``+<terms>-<how>`` or ``+turns-<terms>-hmri`` variant."""
 CALIBRATE_DEFAULT = (f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}+turns-NP0-hmri@course@helm-balanced@per-kind"
-                     f"@t{RESIDUAL_DOF:g}")
+                     + ("" if RESIDUAL_DOF is None else f"@t{RESIDUAL_DOF:g}"))
 """The variant ``mmguq calibrate`` runs with its defaults (its prior scale, :data:`RUN_STEERING`, the per-kind turns of
 :data:`~surrogate.calibration.index_calibration.DEFAULT_TURNS` with the turning set's
-:data:`~surrogate.calibration.index_calibration.TURN_ASYMMETRY`, Student-t residuals of
-:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF` degrees of freedom)."""
+:data:`~surrogate.calibration.index_calibration.TURN_ASYMMETRY`, the residuals of
+:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`: Gaussian, an untagged variant's)."""
 FINAL_CANDIDATES = ("calibrated-hmri-x2", "calibrated-hmri-x2@course", "calibrated-hmri-x2@course@helm",
                     "calibrated-hmri-x2+NP0-hmri@course@helm", "calibrated-hmri-x2+C2+NP0-hmri@course@helm",
                     "calibrated-hmri-x2@course@helm@per-kind", "calibrated-hmri-x2@course@helm@per-kind@t8",
-                    f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t{RESIDUAL_DOF:g}", CALIBRATE_DEFAULT)
+                    f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}@course@helm@per-kind@t8",
+                    f"calibrated-hmri-x{DEFAULT_PRIOR_SCALE:g}+turns-NP0-hmri@course@helm-balanced@per-kind@t8",
+                    CALIBRATE_DEFAULT)
 """Issue 21's final candidates, which a run without ``--only`` adds to issue 15's variants."""
 CANDIDATE_SCALE = 2.0
 """The prior scale of issue 21's candidates (the default then), whose variants every run builds."""
@@ -104,7 +106,7 @@ PRIOR_TAGS = {"plausible": plausible_prior}
 """Tags that change the prior: ``@plausible`` truncates it to the merchant-hull plausibility ranges (after the
 scale)."""
 GAUSSIAN = {**FACILITY_STEERING, "residual_dof": None}
-"""What an untagged variant fits with: issue 15's steering and Gaussian residuals (the fit before the tags)."""
+"""What an untagged variant fits with: issue 15's steering and Gaussian residuals (calibrate's default residuals)."""
 
 
 def _number_tag(tag: str) -> dict | None:

@@ -59,3 +59,38 @@ def percentile_interval(values, level: float = 0.95) -> SampleInterval:
     tail = 50.0 * (1.0 - level)
     lower, upper = np.percentile(x, [tail, 100.0 - tail])
     return SampleInterval(float(lower), float(upper), "interval", int(x.size), level)
+
+
+
+def mixture_interval(centres, scale: float, dof: float = np.inf, level: float = 0.95, draws=None) -> SampleInterval:
+    """The central ``level`` interval of ``centre + scale * e`` over the finite ``centres``, e a Student-t with
+    ``dof`` degrees of freedom (normal where infinite), found exactly rather than by drawing e: the quantiles of the
+    equal mixture of the centres' scaled distributions, where its distribution function, the mean of
+    F((x - centre) / scale), reaches (1 - level) / 2 and (1 + level) / 2 (Brent's method). So a band's model-form part
+    adds no sampling noise of its own; what remains is the centres'. With ``scale`` 0 it is the centres'
+    :func:`percentile_interval`. With fewer valid centres than :func:`min_samples` there is no interval: the
+    :func:`percentile_interval` rule's range of ``draws`` (each centre plus a drawn e; the centres where not given)."""
+    from scipy import optimize, stats
+
+    if not (scale >= 0 and np.isfinite(scale)):
+        raise ValueError(f"a mixture interval's scale must be a finite number >= 0, got {scale!r}")
+    if not dof > 0:
+        raise ValueError(f"a mixture interval's degrees of freedom must be positive, got {dof!r}")
+    c = np.asarray(centres, dtype=float).ravel()
+    c = c[np.isfinite(c)]
+    if scale == 0:
+        return percentile_interval(c, level)
+    if c.size < min_samples(level):
+        return percentile_interval(c if draws is None else draws, level)
+    dist = stats.t(dof) if np.isfinite(dof) else stats.norm()
+    q = (1.0 - level) / 2.0
+
+    def end(p: float) -> float:
+        z = float(dist.ppf(p))
+        a, b = float(c.min() + scale * z), float(c.max() + scale * z)  # F(a) <= p <= F(b): each term is <= / >= p
+        if a == b:
+            return a
+        return optimize.brentq(lambda x: float(np.mean(dist.cdf((x - c) / scale))) - p, a, b,
+                               xtol=1e-12 * scale, rtol=4 * np.finfo(float).eps)
+
+    return SampleInterval(end(q), end(1.0 - q), "interval", int(c.size), level)

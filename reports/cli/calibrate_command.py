@@ -187,9 +187,9 @@ def add_calibrate_parser(sub) -> None:
                           "force and moment (the helm itself without them); approach, the helm itself whatever the "
                           "set (the earlier default); --no-neutral-helm: the set's own neutral angle")
     cal.add_argument("--residual-dof", default=None, metavar="NU",
-                     help="indices: the fit's residuals are Student-t with NU degrees of freedom (default: the cross-"
-                          "validated 8), so a run the model cannot follow pulls the coefficients less; gaussian: the "
-                          "earlier fit")
+                     help="indices: the fit's residuals are Student-t with NU degrees of freedom (8 was the default "
+                          "before), so a run the model cannot follow pulls the coefficients less; gaussian: the "
+                          "cross-validated default")
     cal.add_argument("--asymmetry", default=None,
                      help="indices: also fit the single screw's asymmetry terms delta_0, Y_P0, N_P0 (comma-separated, "
                           "or all), with their prior from a --prior file that carries them (mmguq identify "
@@ -215,7 +215,7 @@ def add_calibrate_parser(sub) -> None:
     cal.add_argument("--prior-std", type=float, default=None,
                      help="replay: relative prior standard deviation (default 0.1)")
     cal.add_argument("--samples", type=int, default=None,
-                     help="posterior samples for the prediction bands (default: 4000 with --method indices, 200 with "
+                     help="posterior samples for the prediction bands (default: 1000 with --method indices, 200 with "
                           "replay)")
     cal.add_argument("--seed", type=int, default=1, help="seed of the posterior samples")
     cal.add_argument("--out", type=Path, default=None, help="calibrated coefficient set (.toml)")

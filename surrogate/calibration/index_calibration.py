@@ -36,15 +36,17 @@ interval score of leave-one-run-out cross-validation over the 13 MARIN and HSVA 
 of band seeds 1 / 2 / 3, with calibrate's other defaults (each run's course and approach helm, per-kind turns, the
 discrepancy prior at the published figures read as 95 %,
 :data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`; 1000 draws a band,
-:data:`~surrogate.calibration.index_prediction.BAND_SAMPLES`): 2.83 at 2.5 with Student-t residuals
-(:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 3.03 at 3, 3.08 at 2; Gaussian residuals 2.89 at 2.5, 2.90
+:data:`~surrogate.calibration.index_prediction.BAND_SAMPLES`, the discrepancy drawn): 2.83 at 2.5 with Student-t
+residuals (8 degrees of freedom, the default then), 3.03 at 3, 3.08 at 2; Gaussian residuals 2.89 at 2.5, 2.90
 at 3, 3.14 at 2 (with 200 draws 3.01, 3.14, 3.19; 3.05, 3.06, 3.27). At 2.5 the held-out overshoots are 0.38 / 0.52
 deg off (0.39 / 0.52 at 2, 0.37 / 0.53 at 3; Gaussian at 2.5 0.39 / 0.48), their bands' median half-width 2.7-2.8x
 that. Before the 95 % reading (the ± a
 standard deviation) it was chosen the same way: 3.87 at 2.5 with Student-t residuals, 4.12 at 3, 4.63 at 2. Issue 15
 chose 2 among 1, 2, 3 and 10 with its steering (6.16 at 2, 6.58 at 3, 7.48 at 10, 7.91 at 1). With the turning set's
-N'_P0 and the balanced neutral helm (:data:`TURN_ASYMMETRY`) and 4000 draws a band, the mean over band seeds 1 / 2 / 3
-is 2.88 at 2.5 with Student-t residuals, 3.00 at 3, 2.96 at 2; Gaussian 2.88 at 2.5, 2.90 at 3, 3.04 at 2."""
+N'_P0 and the balanced neutral helm (:data:`TURN_ASYMMETRY`) and the bands' model-form part computed exactly
+(:func:`mmg.intervals.mixture_interval`, 1000 draws), the mean over band seeds 1 / 2 / 3 is 2.90 at 2.5 with Gaussian
+residuals (:data:`~surrogate.calibration.index_fit.RESIDUAL_DOF`), 2.91 at 3, 3.14 at 2; Student-t (8) 2.94 at 2.5,
+3.08 at 3, 3.01 at 2 (benchmarks/results/holdout_cv_exact_bands.json)."""
 
 
 DEFAULT_TURNS = "turn-neutral"

@@ -30,14 +30,15 @@ pseudo-observations at the standard uncertainty of the published experiments (RE
 overshoots, +-0.1 Lpp on advance and tactical diameter, read as expanded uncertainties at 95 %: 0.5 deg and 0.05 Lpp,
 :data:`~surrogate.calibration.index_targets.STANDARD_UNCERTAINTY`). The exact leave-one-out residuals of the linearised
 fit, e_i / (1 - h_ii), are kept as ``loo_residuals``. The residual weights W are 1 / discrepancy^2, re-estimated and the
-fit repeated ``passes`` times. The residuals are Student-t (:data:`RESIDUAL_DOF` degrees of freedom), a scale
-mixture of normals: each pass weights a residual by (nu + 1) / (nu + t^2), t it in units of its kind's discrepancy,
-and the discrepancy is the weighted estimate above (the EM iteration of Lange, Little & Taylor 1989, JASA 84:881), so
-a run the model cannot follow pulls the coefficients less; ``residual_dof=None`` is the Gaussian fit. A
+fit repeated ``passes`` times. The residuals are Gaussian by default (:data:`RESIDUAL_DOF`); with
+``residual_dof`` a number they are Student-t with that many degrees of freedom, a scale mixture of normals: each pass
+weights a residual by (nu + 1) / (nu + t^2), t it in units of its kind's discrepancy, and the discrepancy is the
+weighted estimate above (the EM iteration of Lange, Little & Taylor 1989, JASA 84:881), so a run the model cannot
+follow pulls the coefficients less. A
 prediction's band draws coefficient samples from the posterior in the fitted directions (Laplace; the others held at
 the prior mean, as in the fit, so that what they get wrong is counted once, in the discrepancy), simulates them, and
-adds a Student-t discrepancy draw with the kind's degrees of freedom (NU0 + residuals of that kind, at most the
-residuals' ``residual_dof``): the band holds
+adds the Student-t discrepancy with the kind's degrees of freedom (NU0 + residuals of that kind, at most the
+residuals' ``residual_dof``), exactly rather than by drawing it: the band holds
 parameter and model-form uncertainty, reported apart (``parameter_halfwidth``, ``discrepancy_std``;
 :func:`surrogate.calibration.index_prediction.predict_targets`).
 """
@@ -79,24 +80,21 @@ against 0.133 Lpp; the balanced form with the turning set's N'_P0:
 :data:`surrogate.calibration.index_calibration.TURN_ASYMMETRY`)."""
 FACILITY_STEERING = {"heading_reference": "facility", "neutral_helm": False}
 """Issue 15's steering: each zig-zag about its facility's mean measured heading offset, no neutral helm."""
-RESIDUAL_DOF = 8.0
-"""Degrees of freedom of the fit's Student-t residuals (:func:`fit_indices`' ``residual_dof``; None: Gaussian, the
-earlier fit). A run the model cannot follow (HSVA's 10/5, whose second overshoot exceeds the 15/5's) then pulls the
-coefficients less, so the other runs are predicted better. Chosen among 1, 2, 4, 8, 16 and Gaussian by the held-out
-interval score of leave-one-run-out over the 13 MARIN and HSVA runs (benchmarks/holdout_cv.py ``@t<nu>``), at the
-prior scale 2 of the time: 4.41 / 4.41 / 5.08 at band seeds 1 / 2 / 3 against 4.63 / 5.00 / 5.22 Gaussian (16: 4.46,
-4: 4.71, 2: 5.46 at seed 1); second overshoots 0.69 against 0.74 deg, first 0.42 against 0.42, advance and tactical
-diameter 0.061 / 0.088 against 0.059 / 0.088 Lpp. Heavier tails (1, 2, 4) predict the second overshoots a little
-better still (0.64-0.68 deg) but widen the bands. At calibrate's prior scale 2.5, 3.70 / 3.97 / 3.94 against 4.08 /
-4.61 / 4.76 Gaussian, second overshoots 0.61 against 0.70 deg. With the discrepancy prior at the published figures
-read as 95 % (:data:`~surrogate.calibration.index_targets.COVERAGE_FACTOR`, the default since) the margin is small:
-with 1000 draws a band 2.94 / 2.73 / 2.81 against 2.92 / 2.87 / 2.88 Gaussian (mean 2.83 against 2.89; with 200
-draws 3.01 against 3.05), first overshoots 0.38 against 0.39 deg, second 0.52 against 0.48; kept on that mean (a
-nested leave-one-run-out with 200 draws chose Gaussian residuals at prior scale 3 in 10 of 13 folds;
-benchmarks/README.md). With the turning set's N'_P0, the balanced neutral helm and 4000 draws a band it is a tie:
-2.88 / 2.87 / 2.90 against 2.90 / 2.89 / 2.85 Gaussian (means 2.882 and 2.880, a difference a tenth of either's
-spread over the seeds), first overshoots 0.377 against 0.392 deg, second 0.518 against 0.485, coverage 0.92 against
-0.96; kept, as a tie changes no default."""
+RESIDUAL_DOF = None
+"""The fit's residuals by default (:func:`fit_indices`' ``residual_dof``): None, Gaussian; a number, Student-t with
+that many degrees of freedom (``mmguq calibrate --residual-dof``, benchmarks/holdout_cv.py ``@t<nu>``), under which a
+run the model cannot follow (HSVA's 10/5, whose second overshoot exceeds the 15/5's) pulls the coefficients less.
+Chosen by the held-out interval score of leave-one-run-out over the 13 MARIN and HSVA runs, mean of band seeds 1 / 2 /
+3, with calibrate's other defaults (the turning set's N'_P0, the balanced neutral helm) and the bands' model-form part
+computed exactly (:func:`mmg.intervals.mixture_interval`): Gaussian 2.90 at prior scale 2.5 (2.93 / 2.88 / 2.90),
+2.91 at 3, 3.14 at 2, against Student-t with 8 degrees of freedom 2.94 (2.94 / 2.93 / 2.96), 3.08 at 3, 3.01 at 2;
+held out, first and second overshoots 0.39 / 0.485 deg against 0.38 / 0.52, advance and tactical diameter 0.023 /
+0.051 Lpp against 0.014 / 0.057, coverage 0.96 against 0.92 at each seed. Student-t with 8 was the default before
+(chosen among 1, 2, 4, 8, 16 and Gaussian with the discrepancy drawn: at prior scale 2, 4.41 / 4.41 / 5.08 against
+4.63 / 5.00 / 5.22 Gaussian; with the published figures read as 95 % and 1000 draws, 2.94 / 2.73 / 2.81 against
+2.92 / 2.87 / 2.88; with 4000 draws and the present form a tie, 2.882 against 2.880,
+benchmarks/results/holdout_cv_4000_draws.json). The drawn discrepancy's noise was as large as these margins; computed
+exactly, Gaussian residuals lead by 0.04, against a spread of 0.03-0.05 over the seeds."""
 
 
 @dataclass
@@ -215,8 +213,8 @@ def fit_indices(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, m
     ``discrepancy_scaling`` gamma, an observation's discrepancy is its kind's times (size / the kind's mean size)^gamma,
     the size being the prior set's prediction (at least the published uncertainty).
 
-    ``residual_dof``: the residuals' degrees of freedom, Student-t (:data:`RESIDUAL_DOF`, chosen by cross-validation)
-    or, with None, Gaussian (the earlier fit). ``passes``: how many times the weights and the discrepancy are
+    ``residual_dof``: None, Gaussian residuals (:data:`RESIDUAL_DOF`, chosen by cross-validation), or Student-t
+    residuals with that many degrees of freedom. ``passes``: how many times the weights and the discrepancy are
     re-estimated and the fit repeated (default 3 with Student-t residuals, whose weights need the residuals of a
     first pass; 2 with Gaussian ones). ``discrepancy_prior_scale``: a factor on the discrepancy prior's standard
     deviation, the published figures' standard uncertainty (2 reads the published +-1 deg and +-0.1 Lpp as standard

@@ -2,8 +2,9 @@
 
 A band draws coefficient samples from the fit's posterior in the fitted directions (the others
 held at the prior mean, as in the fit, so that what they get wrong is counted once, in the
-discrepancy; :mod:`surrogate.calibration.index_fit`), simulates them, and adds a Student-t
-discrepancy draw with the kind's degrees of freedom; the two parts are reported apart
+discrepancy; :mod:`surrogate.calibration.index_fit`), simulates them, and adds the Student-t discrepancy
+with the kind's degrees of freedom, not by drawing it but exactly: the band's ends are the quantiles of the mixture
+of the draws' discrepancy distributions (:func:`mmg.intervals.mixture_interval`); the two parts are reported apart
 (``parameter_halfwidth``, ``discrepancy_std``). An index kind no fitted run measured (a turn predicted from
 zig-zags) gets a stated discrepancy, never none (:func:`unmeasured_discrepancy`); each row says where its
 discrepancy came from (``discrepancy_source``).
@@ -19,7 +20,7 @@ import numpy as np
 from scipy import stats
 
 from mmg.coefficients import Coefficients
-from mmg.intervals import percentile_interval
+from mmg.intervals import mixture_interval, percentile_interval
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import NU0, IndexFit
@@ -39,16 +40,16 @@ class IndexPrediction:
         return pd.DataFrame(self.rows)
 
 
-BAND_SAMPLES = 4000
+BAND_SAMPLES = 1000
 """Posterior draws per predicted run for its band (``predict_targets``, calibrate's ``--samples``). The band's ends
-are the 2.5 % and 97.5 % quantiles of the draws, parameter plus a Student-t discrepancy of few degrees of freedom:
-from n draws each end is off by about sqrt(p (1 - p) / n) / f(q), 0.19 standard deviations of a normal at n = 200,
-0.085 at 1000, 0.043 at 4000, and a t's tail more. Chosen by how much the held-out scores of calibrate's default
-(leave-one-run-out over the 13 MARIN and HSVA runs, benchmarks/holdout_cv.py) move with the band seed alone
-(1 / 2 / 3): with 4000 draws the interval score is 2.88 / 2.87 / 2.90 and the coverage 0.92 at each seed; with
-1000, 2.92 / 2.72 / 2.77 and 0.92 / 1.00 / 0.96 (MARIN's two first overshoots lie within 0.08 deg of their bands'
-lower ends, inside or outside as the draws fall); with 200, 3.29 / 2.82 / 2.93 (an earlier default). A calibrate of
-12 runs takes 24-25 s against 18-20 s with 1000 draws."""
+are the 2.5 % and 97.5 % quantiles of the draws' simulated indices plus the Student-t discrepancy, the latter computed
+exactly (:func:`mmg.intervals.mixture_interval`), so what the draws leave uncertain is the parameter part's share:
+with 1000 the held-out interval score of calibrate's default (leave-one-run-out over the 13 MARIN and HSVA runs,
+benchmarks/holdout_cv.py) is 2.93 / 2.88 / 2.90 at band seeds 1 / 2 / 3, coverage 0.96 at each. With the discrepancy
+drawn as well, 1000 draws moved the coverage of the default then (Student-t residuals) 0.92 / 1.00 / 0.96 with the
+seed alone (MARIN's two first overshoots lie 0.03-0.08 deg below their bands' lower ends) and 4000 were needed for
+0.92 at each (2.88 / 2.87 / 2.90; a calibrate of 12 runs 24-25 s against 18-20 s); 200 drawn, an earlier default,
+scored 3.29 / 2.82 / 2.93."""
 UNMEASURED_RULES = ("published", "ratio", "zero")
 """What discrepancy an index kind gets that no fitted run measured (:func:`unmeasured_discrepancy`)."""
 
@@ -123,7 +124,9 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
             s *= fit.discrepancy_factor(kind, float(values[0, j]))
         nu = (dof or {}).get(kind, np.inf)
         noise = s * (rng.standard_t(nu, size=sims.size) if np.isfinite(nu) else rng.standard_normal(sims.size))
-        band, parameter = percentile_interval(sims[ok] + noise[ok], level), percentile_interval(sims[ok], level)
+        # the discrepancy's part exactly (the draws' noise only where too few draws make a range, not an interval)
+        band = mixture_interval(sims[ok], s, nu, level, draws=sims[ok] + noise[ok])
+        parameter = percentile_interval(sims[ok], level)
         (lo, hi), (plo, phi) = (band.lower, band.upper), (parameter.lower, parameter.upper)
         t_q = stats.t.ppf(1 - q, nu) if np.isfinite(nu) else stats.norm.ppf(1 - q)
         rows.append({"run": names[j], "facility": facilities[j], "kind": kind, "units": KIND_UNITS[kind],

@@ -136,7 +136,8 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
         prior.base, name="prior", ship="kvlcc2-l7", covariance=(prior.names, prior.covariance)))
     out = tmp_path / "cal.toml"
     code = main(["calibrate", "--free-running", str(folder), "--fit", "run0,run1", "--predict", "run2",
-                 "--prior", str(prior_file), "--prior-scale", "1", "--samples", "20", "--out", str(out)])
+                 "--prior", str(prior_file), "--prior-scale", "1", "--samples", "20", "--residual-dof", "8",
+                 "--out", str(out)])
     text = capsys.readouterr()
     assert code == 0, text.err
     assert "Predicted runs" in text.out and "run2" in text.out
@@ -153,12 +154,14 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
     assert "+-1 deg, +-0.1 Lpp read as expanded uncertainties at 95 %, coverage factor 2" in pooled["rule"]
     assert main(["montecarlo", "--from", str(out), "--manoeuvre", "zigzag", "--n", "8", "--chunk-size", "8",
                  "--workers", "1", "--no-progress", "--out", str(tmp_path / "mc.nc")]) == 0
-    # without --samples a band takes calibrate's 4000 draws (BAND_SAMPLES), each row says how many it had
+    # without --samples a band takes calibrate's 1000 draws (BAND_SAMPLES), each row says how many it had
     capsys.readouterr()
     assert main(["calibrate", "--free-running", str(folder), "--fit", "run0,run1", "--predict", "run2", "--prior",
                  str(prior_file), "--prior-scale", "1", "--json"]) == 0
-    rows = json.loads(capsys.readouterr().out)["predicted"]
-    assert [r["band_samples"] for r in rows] == [4000, 4000] and all(r["band_kind"] == "interval" for r in rows)
+    report = json.loads(capsys.readouterr().out)
+    rows = report["predicted"]
+    assert [r["band_samples"] for r in rows] == [1000, 1000] and all(r["band_kind"] == "interval" for r in rows)
+    assert "residual_dof" not in report["options"]  # Gaussian residuals by default (RESIDUAL_DOF None)
     assert main(["calibrate", "--fit", "nonexistent_run"]) == 2
     assert "not found" in capsys.readouterr().err
 
