@@ -3,7 +3,9 @@
 An empirical 95 % interval takes the 2.5 and 97.5 percentiles of the valid samples; it rests on data only when
 each tail holds at least one sample beyond it, so it needs at least :data:`MIN_SAMPLES_95` = 40 valid samples
 (0.025 x 40 = 1). With fewer, what can be stated is the range of the samples themselves, and it is called
-that (``kind == "range"``), never an interval.
+that (``kind == "range"``), never an interval. Where each sample stands for a known distribution about it (a
+posterior draw plus a Student-t model-form discrepancy), :func:`mixture_interval` gives the interval of their mixture
+exactly, under the same rule on the number of samples.
 """
 
 from __future__ import annotations
@@ -59,7 +61,6 @@ def percentile_interval(values, level: float = 0.95) -> SampleInterval:
     tail = 50.0 * (1.0 - level)
     lower, upper = np.percentile(x, [tail, 100.0 - tail])
     return SampleInterval(float(lower), float(upper), "interval", int(x.size), level)
-
 
 
 def mixture_interval(centres, scale: float, dof: float = np.inf, level: float = 0.95, draws=None) -> SampleInterval:
