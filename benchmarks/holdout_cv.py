@@ -46,8 +46,8 @@ turn-neutral fit only (with ``@per-kind``: the zig-zags' fit is the stem's); ``-
 HSVA's nine zig-zags and predicts MARIN's four runs for each variant, every index
 (``transfer.hsva_to_marin.<run>.<index>``: measured, predicted, error_pct, lower, upper), the turning indices with the
 stated discrepancy of an index kind no fitted run measured (``--unmeasured``,
-:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`), MARIN's zig-zags steered with HSVA's reversal
-delay or (``--transfer-steering own-facility``) each with MARIN's measured on its other zig-zag
+:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`), each of MARIN's zig-zags steered with MARIN's
+reversal delay measured on its other zig-zag or (``--transfer-steering fitted``, the earlier default) with HSVA's
 (:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`). ``--nested NAME,...`` runs only a nested
 leave-one-run-out (:func:`~surrogate.calibration.held_out.nested_leave_one_out`): each fold chooses among the named
 variants by the interval score of leave-one-run-out over its other 12 runs, so the summary is what choosing a variant
@@ -233,7 +233,7 @@ def tagged(variants: dict, names) -> dict:
 
 
 def transfer_rows(ship, targets, options: dict, n_samples: int, seed: int, unmeasured: str = "published",
-                  steering: str = "fitted") -> dict:
+                  steering: str = "own-facility") -> dict:
     """Fit HSVA's runs, predict MARIN's: ``{run: {index: {measured, predicted, error_pct, lower, upper, ...}}}``."""
     fit, rows = facility_transfer(ship, targets, n_samples=n_samples, seed=seed, unmeasured=unmeasured,
                                   steering=steering, **options)
@@ -242,7 +242,9 @@ def transfer_rows(ship, targets, options: dict, n_samples: int, seed: int, unmea
             "discrepancy_source")
     out = {}
     for r in rows:
-        out.setdefault(r["run"], {})[index_of[r["kind"]]] = {k: r[k] for k in keys}
+        steered = {"reversal_delay_s": r["reversal_delay_s"], "steering": r["steering"]} \
+            if math.isfinite(r["reversal_delay_s"]) else {}  # a zig-zag's: what steered it
+        out.setdefault(r["run"], {})[index_of[r["kind"]]] = {**{k: r[k] for k in keys}, **steered}
     return {"runs": out, "fitted": [t.name for t in fit.targets], "summary": summarise(rows),
             "asymmetry": {n: float(fit.mean[fit.names.index(n)]) for n in ("delta_0", "Y_P0", "N_P0") if n in fit.names},
             "fitted_directions": int(fit.directions.shape[1])}
@@ -300,9 +302,9 @@ def main(argv=None) -> int:
                         help="also fit HSVA's nine runs and predict MARIN's four, for each calibrated variant run")
     parser.add_argument("--unmeasured", default="published", choices=UNMEASURED_RULES,
                         help="discrepancy of an index kind no fitted run measured (the transfer's turns)")
-    parser.add_argument("--transfer-steering", default="fitted", choices=TRANSFER_STEERING,
-                        help="the transfer's MARIN zig-zags steered with HSVA's reversal delay (fitted, the default) "
-                             "or each with MARIN's measured on its other zig-zag (own-facility)")
+    parser.add_argument("--transfer-steering", default="own-facility", choices=TRANSFER_STEERING,
+                        help="the transfer's MARIN zig-zags each steered with MARIN's reversal delay measured on its "
+                             "other zig-zag (own-facility, the default) or with HSVA's (fitted, the earlier default)")
     parser.add_argument("--nested", default=None,
                         help="only a nested leave-one-run-out: in each fold the variant (names as --only) with the "
                              "lowest interval score of leave-one-run-out over the other runs predicts the held-out one")

@@ -6,8 +6,9 @@ predicted, error, 95 % band with its parameter and model-form parts); the turns,
 them, from the turn-neutral fit of the same runs with the turning set's prior (the HMRI propeller moment N'_P0,
 :data:`~surrogate.calibration.index_calibration.TURN_ASYMMETRY`, balanced at each run's approach helm). HSVA ran no turn, so the turns' model form is
 the stated discrepancy of an index kind no fitted run measured (the standard uncertainty of the published experiments,
-2 degrees of freedom), and MARIN's zig-zags are steered with HSVA's reversal delay. One more fit of 9 runs: the full budget runs
-it, the quick one does not (and says so).
+2 degrees of freedom), and each of MARIN's zig-zags is steered with MARIN's reversal delay measured on its other zig-zag
+(:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`: the tank's autopilot is an input of the trial, not of the
+hull). One more fit of 9 runs: the full budget runs it, the quick one does not (and says so).
 
 **Worse than the captive prior**: each index kind whose held-out error (validation.md's held-out section) is larger
 calibrated than with the captive prior as it is, with the physical reason where the cross-validation of issue 21
@@ -17,6 +18,7 @@ ask for the opposite asymmetry to the turns'.
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass
 
@@ -47,7 +49,8 @@ class CaptiveComparison:
     shifts: dict | None = None
     """The transfer fit's move of gamma_R+- from the prior: ``{name: (prior, fitted, prior std)}``."""
     delays: dict | None = None
-    """Reversal delays [s]: the fitted facility's (what the transfer steers with) and the predicted one's own."""
+    """Reversal delays [s]: the fitted facility's (``"HSVA"``) and, per predicted zig-zag (``"MARIN"``), the one it was
+    steered with and where that came from."""
     wall_s: float | None = None
     note: str = ""
 
@@ -84,8 +87,9 @@ def compute(ship, estimator, folders=None, n_samples: int = 100, seed: int = 1,
     std = np.sqrt(np.diag(prior.covariance))
     out.shifts = {n: (float(prior.mean[j]), float(fit.mean[j]), float(std[j])) for j, n in enumerate(fit.names)
                   if n in ("gamma_R_minus", "gamma_R_plus")}
-    marin = [t.procedure.reversal_delay_s for t in targets if t.facility == "MARIN" and t.procedure is not None]
-    out.delays = {"HSVA": fit.procedures["HSVA"].reversal_delay_s, "MARIN": float(np.mean(marin)) if marin else None}
+    steered = out.transfer.dropna(subset=["reversal_delay_s"]).drop_duplicates("run")
+    out.delays = {"HSVA": fit.procedures["HSVA"].reversal_delay_s,
+                  "MARIN": {r.run: (float(r.reversal_delay_s), r.steering) for r in steered.itertuples()}}
     return out
 
 
@@ -130,13 +134,14 @@ def transfer_section(comparison: CaptiveComparison | None, out, files: list) -> 
             "\\* No HSVA run is a turn: the turns' model form is the stated discrepancy of an index kind no fitted run "
             "measured (the standard uncertainty of the published ±0.1 Lpp, read as 95 %: 0.05 Lpp, with 2 degrees of "
             "freedom: ±4.3 × 0.05 Lpp). "
-            "MARIN's zig-zags are steered with HSVA's reversal delay (MARIN's own is unknown to this fit), each about "
-            "its own approach course. Overshoots in deg, advance and tactical diameter in Lpp. "
+            + _steering_text(comparison) + " Overshoots in deg, advance and tactical diameter in Lpp. "
             "Table: [`validation_transfer.csv`](validation_transfer.csv).", ""] + _transfer_worse(
-                comparison, worse, bool(turns.eval("abs(predicted - measured) > captive_error").any()))
+                comparison, worse, bool(turns.eval("abs(predicted - measured) > captive_error").any()),
+                bool(zigzags.eval("abs(predicted - measured) > captive_error").any()))
 
 
-def _transfer_worse(comparison: CaptiveComparison, worse: list[str], turns_worse: bool) -> list[str]:
+def _transfer_worse(comparison: CaptiveComparison, worse: list[str], turns_worse: bool,
+                    zigzags_worse: bool) -> list[str]:
     """What the transfer predicts worse than the captive prior, and the reasons the data give."""
     if not worse:
         return ["No index of the transfer is predicted worse than by the captive prior.", ""]
@@ -153,13 +158,22 @@ def _transfer_worse(comparison: CaptiveComparison, worse: list[str], turns_worse
                      f"{moved:+.1f} prior std" + (f", which would {'widen' if moved > 0 else 'tighten'} the port turn"
                                                    if abs(moved) >= MATERIAL_SHIFT else "") + ")")
     text += "."
-    delays = comparison.delays or {}
-    if delays.get("MARIN") is not None:
-        text += (f" The zig-zags: steered with HSVA's reversal delay ({fixed(delays['HSVA'], 2)} s), where MARIN's "
-                 f"runs measure {fixed(delays['MARIN'], 2)} s: the heading runs on that much longer before each "
-                 "reversal, which adds to every overshoot; the rest is the facilities' own difference (0.3-2.7 deg on "
-                 "the same manoeuvre between the MARIN and HSVA SIMMAN 2008 runs).")
+    if zigzags_worse:
+        text += (" The zig-zags: each is steered as MARIN steers (its reversal delay measured on MARIN's other "
+                 "zig-zag); what is left is the facilities' own difference, 0.3-2.7 deg on the same manoeuvre between "
+                 "the MARIN and HSVA SIMMAN 2008 runs, which HSVA's zig-zags alone cannot hold.")
     return [text, ""]
+
+
+def _steering_text(comparison: CaptiveComparison) -> str:
+    """How the transfer's predicted zig-zags were steered, with the delays."""
+    delays = comparison.delays or {}
+    each = "; ".join(f"{run} {fixed(d, 2)} s ({source.split(';')[0]})"
+                     for run, (d, source) in (delays.get("MARIN") or {}).items())
+    return ("MARIN's zig-zags are steered as MARIN steers where MARIN's other zig-zag measures it, never from the run "
+            f"itself: reversal delay {each}, against HSVA's {fixed(delays.get('HSVA', math.nan), 2)} s (the tank's "
+            "autopilot is an input of the trial, as its speed and rudder are: "
+            "`surrogate.calibration.held_out.TRANSFER_STEERING`); each checked about its own approach course.")
 
 
 def worse_section(comparison: CaptiveComparison | None, holdout) -> list[str]:

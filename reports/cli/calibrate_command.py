@@ -63,7 +63,7 @@ def _calibrate_indices(args) -> int:
             prior=args.prior or "hmri", prior_scale=DEFAULT_PRIOR_SCALE if args.prior_scale is None else args.prior_scale,
             out=args.out, seed=args.seed, asymmetry=asymmetry, fit_options=steering, **_samples(args),
             unmeasured=args.unmeasured or "published", turns=args.turns or DEFAULT_TURNS,
-            turn_asymmetry=turn_asymmetry)
+            turn_asymmetry=turn_asymmetry, transfer_steering=args.transfer_steering or "own-facility")
     except FileNotFoundError as exc:
         raise UsageError(f"{exc}. {MISSING_DATA_HINT}") from None
     print(json_text(report) if args.json else format_index_calibration(report))
@@ -127,7 +127,7 @@ class _NeutralHelm(argparse.Action):
 
 
 INDEX_ONLY = ("heading_reference", "neutral_helm", "residual_dof", "asymmetry", "unmeasured", "turns",
-              "turn_asymmetry")
+              "turn_asymmetry", "transfer_steering")
 """Options of the index fit that --method replay does not take."""
 
 
@@ -209,6 +209,11 @@ def add_calibrate_parser(sub) -> None:
                           "out), a second fit of the same runs in which only the directions that leave the 35 deg "
                           "turns unchanged are fitted, written to the file as [manoeuvre_sets.turning], which turning "
                           "circles simulated from the file take; calibrated, the main set (one fit)")
+    cal.add_argument("--transfer-steering", choices=("own-facility", "fitted"), default=None,
+                     help="indices: how a predicted zig-zag of a facility no fitted zig-zag came from is steered: "
+                          "own-facility (default), with that facility's reversal delay measured on its other predicted "
+                          "zig-zags (never on the run itself; the fitted facilities' mean where it has none); fitted, "
+                          "with the fitted facilities' mean (the earlier default)")
     cal.add_argument("--parameters", default=None,
                      help="replay: coefficients to calibrate (default: Y_v,Y_r,N_v,N_r,gamma_R)")
     cal.add_argument("--ship", default="kvlcc2-l7", help=ship_help())

@@ -5,6 +5,7 @@ the interval score)."""
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 from typing import Sequence
 
 import numpy as np
@@ -13,14 +14,28 @@ from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import fit_indices
 from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
-from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, Target, facility_procedures
+from surrogate.calibration.index_targets import PUBLISHED_UNCERTAINTY, UNNAMED_FACILITY, Target, facility_procedures
 
 
-TRANSFER_STEERING = ("fitted", "own-facility")
-"""How a facility transfer steers the predicted facility's zig-zags: ``"fitted"``, with the fitted facilities'
-reversal delay (the only procedure the fit knows); ``"own-facility"``, each with its own facility's procedure measured
-on that facility's other predicted zig-zags (cross-fitted: never its own run), as leave-one-run-out steers a held-out
-zig-zag with its facility's procedure from the other runs; the fitted one where the facility has no other."""
+TRANSFER_STEERING = ("own-facility", "fitted")
+"""How a predicted zig-zag of a facility no fitted zig-zag came from is steered (a facility transfer's, and calibrate's
+predicted runs of a new facility): ``"own-facility"`` (the default), each with its own facility's procedure measured on
+that facility's other predicted zig-zags (cross-fitted: never its own run), as leave-one-run-out steers a held-out
+zig-zag with its facility's procedure from the other runs; the fitted facilities' pooled one (``"*"`` of
+:func:`~surrogate.calibration.index_targets.facility_procedures`) where the facility has no other or is not named
+(:data:`~surrogate.calibration.index_targets.UNNAMED_FACILITY`: such runs may come from different tanks, so none
+steers another); ``"fitted"``, always the fitted facilities' pooled one (the earlier default).
+
+The reversal delay is the tank's autopilot (HSVA's nine runs 0.26-0.29 s each, MARIN's two 0.13-0.15 s), an input of
+the trial as its approach speed and rudder are, not a property of the hull: a prediction of a tank's zig-zag steers as
+that tank steers wherever the tank's runs say how. Only the other runs' rudder and heading timing enter
+(:func:`mmg.manoeuvres.procedure.measure_procedure`), never an index of theirs. HSVA's nine zig-zags fitted, MARIN's
+20/20 overshoots come out +0.82 / +1.72 / +1.91 / +0.58 deg against +1.43 / +2.11 / +2.48 / +0.92 with HSVA's delay
+(zz_20 os1, os2, zz_-20 os1, os2; benchmarks/holdout_cv.py ``--transfer``), the turns unchanged."""
+TRANSFER_STEERING_TEXT = {"own-facility": "its facility's procedure measured on that facility's other predicted "
+                                          "zig-zags, where there are any (else the fitted facilities' mean)",
+                          "fitted": "the fitted facilities' mean procedure"}
+"""What each of :data:`TRANSFER_STEERING` steers a zig-zag of a facility no fitted zig-zag came from with."""
 TURN_TREATMENTS = ("calibrated", "turn-neutral")
 """How the turning indices are predicted: from the calibrated set itself, or from a fit of the same runs in which only
 the directions that leave the 35 deg turns unchanged are fitted (``turn_neutral``) while the zig-zags still come from
@@ -118,27 +133,24 @@ def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict
 
 def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *, fit_facility: str = "HSVA",
                       predict_facility: str = "MARIN", n_samples: int = BAND_SAMPLES, seed: int = 1,
-                      unmeasured: str = "published", turns: str = "calibrated", steering: str = "fitted",
+                      unmeasured: str = "published", turns: str = "calibrated", steering: str = "own-facility",
                       turn_prior: CaptivePrior | None = None, **fit_options):
     """Fit one facility's runs and predict another's, every index: ``(fit, rows)``, the rows of
     :func:`predict_targets` with ``error_pct`` (100 (predicted - measured) / measured), ``fit`` the first of
     :func:`_fits` (the calibrated one, unless only turns are predicted from the turn-neutral fit). An
-    index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; the
-    other facility's zig-zags are steered with the fitted facility's reversal delay, as nothing else of it is known.
+    index kind the fitted facility never measured (HSVA ran no turns) gets the stated discrepancy of ``unmeasured``; each
+    of the other facility's zig-zags is steered with that facility's procedure measured on its other zig-zags
+    (``steering``, :data:`TRANSFER_STEERING`).
     ``turns``: how the turns are predicted (:data:`TURN_TREATMENTS`; ``turn_prior``: the turn-neutral fit's own prior);
-    ``steering``: whose procedure steers the predicted zig-zags (:data:`TRANSFER_STEERING`)."""
-    if steering not in TRANSFER_STEERING:
-        raise ValueError(f"steering must be one of {', '.join(TRANSFER_STEERING)}, got {steering!r}")
+    ``steering``: whose procedure steers the predicted zig-zags."""
+    check_steering(steering)
     fitted = [t for t in targets if t.facility == fit_facility]
     predicted = [t for t in targets if t.facility == predict_facility]
     if not fitted or not predicted:
         raise ValueError(f"a facility transfer needs runs of {fit_facility} and {predict_facility}; the runs are of "
                          f"{', '.join(sorted({t.facility for t in targets}))}")
     pairs = _fits(ship, fitted, prior, predicted, turns, fit_options, turn_prior)
-    groups = [(fit, some, None) for fit, some in pairs]
-    if steering == "own-facility":  # each zig-zag alone, with its facility's procedure from its other zig-zags
-        groups = [(fit, [t], _own_procedures(fit, t, predicted) if t.procedure is not None else None)
-                  for fit, some in pairs for t in some]
+    groups = steer_groups([(fit, some, None) for fit, some in pairs], predicted, steering)
     rows = predict_in_order(ship, groups, [t.name for t in predicted], n_samples=n_samples, seed=seed,
                             unmeasured=unmeasured)
     for r in rows:
@@ -146,11 +158,46 @@ def facility_transfer(ship: Ship, targets: Sequence[Target], prior: CaptivePrior
     return pairs[0][0], rows
 
 
-def _own_procedures(fit, target: Target, predicted: Sequence[Target]) -> dict | None:
-    """The fit's procedures with ``target``'s facility's measured on its other ``predicted`` zig-zags (None: it has
-    no other, and the fitted facilities' procedure steers it)."""
+def check_steering(steering: str) -> None:
+    """Refuse a ``steering`` that is not one of :data:`TRANSFER_STEERING`."""
+    if steering not in TRANSFER_STEERING:
+        raise ValueError(f"steering must be one of {', '.join(TRANSFER_STEERING)}, got {steering!r}")
+
+
+def steer_groups(groups, predicted: Sequence[Target], steering: str = "own-facility") -> list[tuple]:
+    """``groups`` (``(fit, targets, procedures)`` of :func:`predict_in_order`) with each zig-zag of a facility its fit
+    has no procedure of taken out to a group of its own, steered with its facility's procedure measured on the other
+    zig-zags of ``predicted`` (:data:`TRANSFER_STEERING`; ``"fitted"``: the groups as they are)."""
+    check_steering(steering)
+    if steering == "fitted":
+        return list(groups)
+    out = []
+    for fit, some, procedures in groups:
+        if not some:
+            continue
+        known = fit.procedures if procedures is None else procedures
+        rest = []
+        for t in some:
+            own = (_own_procedures(known, t, predicted)
+                   if t.procedure is not None and t.facility not in known and t.facility != UNNAMED_FACILITY else None)
+            if own is None:
+                rest.append(t)
+            else:
+                out.append((fit, [t], own))
+        if rest:
+            out.append((fit, rest, procedures))
+    return out
+
+
+def _own_procedures(procedures: dict, target: Target, predicted: Sequence[Target]) -> dict | None:
+    """``procedures`` with ``target``'s facility's measured on its other ``predicted`` zig-zags (None: it has
+    no other, and the fitted facilities' pooled procedure steers it)."""
     others = [t for t in predicted if t.facility == target.facility and t is not target and t.procedure is not None]
-    return {**fit.procedures, target.facility: facility_procedures(others)[target.facility]} if others else None
+    if not others:
+        return None
+    own = facility_procedures(others)[target.facility]
+    names = ", ".join(t.name for t in others)
+    return {**procedures, target.facility: replace(own, source=f"{target.facility}'s measured on {names} (not fitted)")}
 
 
 def interval_score(row: dict, level: float = 0.95) -> float:

@@ -24,7 +24,9 @@ from mmg.coefficients import ASYMMETRY, NEUTRAL_TRIM, PROPELLER_TERMS
 from mmg.io.plausibility import check_identified, implausible_coefficients, plausibility_table
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
-from surrogate.calibration.held_out import check_turns, predict_in_order, summarise
+from surrogate.calibration.held_out import (
+    TRANSFER_STEERING_TEXT, check_steering, check_turns, predict_in_order, steer_groups, summarise,
+)
 from surrogate.calibration.index_fit import FITTED, NU0, RUN_STEERING, IndexFit, fit_indices
 from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
 from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, target_of
@@ -240,7 +242,8 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
                           folders=None, prior="hmri", prior_scale: float = DEFAULT_PRIOR_SCALE, out=None,
                           seed: int = 1, n_samples: int = BAND_SAMPLES, asymmetry: Sequence[str] = (),
                           fit_options: dict | None = None, unmeasured: str = "published",
-                          turns: str = DEFAULT_TURNS, turn_asymmetry: Sequence[str] | None = None) -> dict:
+                          turns: str = DEFAULT_TURNS, turn_asymmetry: Sequence[str] | None = None,
+                          transfer_steering: str = "own-facility") -> dict:
     """Fit ``fit_runs`` (names or files, :func:`mmg.io.runs.find_run`), predict ``predict_runs``
     with bands; write the calibrated set to ``out``. Returns a plain report (JSON-ready).
 
@@ -252,7 +255,10 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     the turning circles are predicted and which set the file gives them (:data:`DEFAULT_TURNS`, ``"calibrated"``: the
     main set, one fit); ``turn_asymmetry``: the single screw's terms the turning set's prior adds
     (:data:`TURN_ASYMMETRY` by default with per-kind turns and the balanced neutral helm, none otherwise; the file's
-    turning set then derives each sample's delta_0, :data:`mmg.coefficients.NEUTRAL_TRIM`)."""
+    turning set then derives each sample's delta_0, :data:`mmg.coefficients.NEUTRAL_TRIM`); ``transfer_steering``: how
+    a predicted zig-zag of a facility no fitted zig-zag came from is steered
+    (:data:`~surrogate.calibration.held_out.TRANSFER_STEERING`: by default with its facility's procedure measured on
+    the other predicted zig-zags of that facility; each row says which, ``steering``)."""
     from mmg.io import coeffile
     from mmg.io.runs import read_run_for
 
@@ -262,6 +268,7 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
     both = check_run_lists(fit_runs, predict_runs)
     options = dict(fit_options or {})
     check_turns(turns, options)
+    check_steering(transfer_steering)
     if turn_asymmetry is None:
         default_helm = options.get("neutral_helm", RUN_STEERING["neutral_helm"]) == "balanced"
         turn_asymmetry = TURN_ASYMMETRY if turns != "calibrated" and default_helm else ()
@@ -286,8 +293,9 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
         return turn_fit is not None and targets[name].manoeuvre == "turning"
 
     def rows_of(names):
-        groups = [(fit, [targets[n] for n in names if not turn_of(n)], None),
-                  (turn_fit, [targets[n] for n in names if turn_of(n)], None)]
+        groups = steer_groups([(fit, [targets[n] for n in names if not turn_of(n)], None),
+                               (turn_fit, [targets[n] for n in names if turn_of(n)], None)],
+                              [targets[n] for n in names], transfer_steering)
         return [{**r, "set": "turning" if turn_of(r["run"]) else "main"}
                 for r in predict_in_order(ship, groups, names, n_samples=n_samples, seed=seed, unmeasured=unmeasured)]
 
@@ -300,7 +308,8 @@ def run_index_calibration(fit_runs: Sequence[str], predict_runs: Sequence[str] =
         row["prior"] = prior_point[(row["run"], row["kind"])]
     for row in predicted:
         row["held_out"] = row["run"] not in both
-    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both, turn_fit, turn_base)
+    report = _report(fit, base, ship, fit_runs, predict_runs, seed, fitted, predicted, both, turn_fit, turn_base,
+                     transfer_steering)
     if out is not None:
         report["out"] = str(coeffile.write(out, calibration_file(fit, ship, fit_runs, seed, turn_fit)))
     return report
@@ -314,7 +323,8 @@ def _estimate(fit: IndexFit, base: CaptivePrior) -> list[dict]:
 
 
 def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_runs, seed, fitted, predicted,
-            both, turn_fit: IndexFit | None = None, turn_base: CaptivePrior | None = None) -> dict:
+            both, turn_fit: IndexFit | None = None, turn_base: CaptivePrior | None = None,
+            transfer_steering: str = "own-facility") -> dict:
     """calibrate's report (JSON-ready); ``both``: the runs fitted and predicted (not held-out tests); ``turn_fit``:
     the set the turning circles take (None: the main set), ``turn_base`` its prior (default ``base``)."""
     held_out = [row for row in predicted if row["held_out"]]
@@ -336,7 +346,7 @@ def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_run
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy": dict(fit.discrepancy), "discrepancy_dof": dict(fit.dof),
         "procedures": {f: vars(p) for f, p in fit.procedures.items()},
-        "steering": dict(fit.steering), "options": _plain(fit.options),
+        "steering": dict(fit.steering), "transfer_steering": transfer_steering, "options": _plain(fit.options),
         "plausibility": implausible_coefficients(fit.coefficients().to_dict()),
         "fitted": fitted, "predicted": predicted,
         "summary_predicted": summarise(held_out) if held_out else None,
@@ -347,7 +357,8 @@ def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_run
                f", the residuals Student-t with {fit.options['residual_dof']:g} degrees of freedom (a run the model "
                "cannot follow pulls the coefficients less)")
             + "; an index kind no fitted run measured gets a stated discrepancy (its row's discrepancy_source)",
-            f"steering: each facility's measured reversal delay; {steering}; {helm}",
+            f"steering: each facility's measured reversal delay (a predicted zig-zag of a facility no fitted "
+            f"zig-zag came from: {TRANSFER_STEERING_TEXT[transfer_steering]}; each row's steering); {steering}; {helm}",
             "turns: " + (TURN_RULE + " (rows with set 'turning'; the file's [manoeuvre_sets.turning])"
                          if turn_fit is not None else "from the main set (--turns calibrated)")] + ([
             f"{', '.join(both)}: fitted and predicted, so not a held-out test (held_out false; left out of "

@@ -25,7 +25,7 @@ from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import NU0, IndexFit
 from surrogate.calibration.index_targets import (
-    KIND_UNITS, STANDARD_UNCERTAINTY, Target, measured_vector, observation_kinds, simulate_indices,
+    KIND_UNITS, STANDARD_UNCERTAINTY, Target, measured_vector, observation_kinds, simulate_indices, steering_procedure,
 )
 
 @dataclass
@@ -97,7 +97,8 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
     by the one rule (:mod:`mmg.intervals`: with too few valid draws, their range, ``band_kind`` "range").
     With a fit, an index kind no fitted run measured gets the discrepancy of :func:`unmeasured_discrepancy`
     (``unmeasured``), never none unless asked (``"zero"``); each row says where its discrepancy came from
-    (``discrepancy_source``). A prior as it is steers as a user would: the standard zig-zag, no neutral helm."""
+    (``discrepancy_source``), and each zig-zag's row the procedure that steered it (``steering``, its
+    ``reversal_delay_s``). A prior as it is steers as a user would: the standard zig-zag, no neutral helm."""
     targets = tuple(targets)
     kinds = observation_kinds(targets)
     source, steering = {}, {}
@@ -112,6 +113,8 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
     values, diverged = simulate_indices(ship, batch, targets, procedures, **steering)
     names = [t.name for t in targets for _ in t.kinds]
     facilities = [t.facility for t in targets for _ in t.kinds]
+    steered = [steering_procedure(t, procedures, steering.get("heading_reference", "facility")) for t in targets
+               for _ in t.kinds]
     y = measured_vector(targets)
     rng = np.random.default_rng(np.random.SeedSequence(int(seed), spawn_key=(1,)))
     q = (1.0 - level) / 2.0
@@ -136,5 +139,7 @@ def predict_targets(ship: Ship, fit: IndexFit | None, targets: Sequence[Target],
                      "halfwidth": float((hi - lo) / 2), "parameter_halfwidth": float((phi - plo) / 2),
                      "discrepancy_std": float(s), "discrepancy_halfwidth": float(s * t_q),
                      "discrepancy_source": source.get(kind, "none (a captive source as it is)"),
+                     "reversal_delay_s": math.nan if steered[j] is None else float(steered[j].reversal_delay_s),
+                     "steering": "turn: the rudder put over at execute" if steered[j] is None else steered[j].source,
                      "diverged_samples": int((~ok).sum())})
     return IndexPrediction(rows)

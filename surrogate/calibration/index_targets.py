@@ -50,6 +50,9 @@ STANDARD_UNCERTAINTY = {kind: u / COVERAGE_FACTOR for kind, u in PUBLISHED_UNCER
 prior (:mod:`surrogate.calibration.index_fit`), of an index kind no fitted run measured
 (:func:`surrogate.calibration.index_prediction.unmeasured_discrepancy`) and of the main job's model form."""
 
+UNNAMED_FACILITY = "unknown"
+"""The facility of a run whose file names none (:func:`target_of`)."""
+
 
 @dataclass(frozen=True)
 class Target:
@@ -97,7 +100,7 @@ def target_of(run: xr.Dataset, name: str | None = None) -> Target:
         why = short_run_note(run, f"run {label}") or f"run {label}: too short, or it never reaches the check heading"
         raise ValueError(f"{why}; the fit needs its {' and '.join(INDEX_KINDS[kind])}")
     procedure = measure_procedure(run, label) if kind == ZigZag.key else None
-    return Target(label, str(a.get("facility", "unknown")), kind, float(a.get("rudder_angle_deg", 35.0)),
+    return Target(label, str(a.get("facility", UNNAMED_FACILITY)), kind, float(a.get("rudder_angle_deg", 35.0)),
                   float(a["heading_angle_deg"]) if kind == ZigZag.key else None,
                   str(a.get("first_rudder", "starboard")), U, tuple(float(v) for v in measured), procedure,
                   *approach(run))
@@ -155,15 +158,26 @@ check the heading against the course they approached on; ``"facility"``, the fac
 15's rule; an unseen facility gets none)."""
 
 
-def _steered(t: Target, procedures, heading_reference: str):
-    """The manoeuvre a target is simulated with: a zig-zag steered as its facility steers, about its own course
-    (``heading_reference="course"``, where the run gives it) or its facility's mean offset; a turn as it is."""
+def steering_procedure(t: Target, procedures: dict[str, Procedure] | None,
+                       heading_reference: str = "facility") -> Procedure | None:
+    """The procedure a zig-zag target is steered with (None for a turn): its facility's from ``procedures``
+    (``"*"`` for a facility not in it; None: the standard zig-zag), its heading checks about the run's own course
+    (``heading_reference="course"``, where the run gives it) or that procedure's offset."""
     if t.manoeuvre != ZigZag.key:
-        return from_attrs({"manoeuvre": t.manoeuvre, "rudder_angle_deg": t.rudder_deg, "first_rudder": t.first})
-    proc = Procedure() if procedures is None else procedures.get(t.facility, procedures.get("*", Procedure()))
+        return None
+    proc = Procedure(source="standard zig-zag") if procedures is None else procedures.get(
+        t.facility, procedures.get("*", Procedure(source="standard zig-zag")))
     if procedures is not None and heading_reference == "course" and t.course_offset_deg is not None:
         proc = Procedure(t.course_offset_deg, proc.reversal_delay_s, proc.n_reversals,
                          f"{proc.source}; heading about the run's course")
+    return proc
+
+
+def _steered(t: Target, procedures, heading_reference: str):
+    """The manoeuvre a target is simulated with: a zig-zag steered by :func:`steering_procedure`; a turn as it is."""
+    proc = steering_procedure(t, procedures, heading_reference)
+    if proc is None:
+        return from_attrs({"manoeuvre": t.manoeuvre, "rudder_angle_deg": t.rudder_deg, "first_rudder": t.first})
     return proc.zigzag(t.rudder_deg, t.heading_deg, first=t.first, overshoots=2)
 
 

@@ -87,6 +87,14 @@ def test_transfer_rows_are_marins_measured_runs_predicted_from_hsvas(tmp_path, l
             assert "no fitted run measured" in r.discrepancy_source
     assert set(zip(rows["run"], rows["kind"])) >= set(MARIN_TURNS)
     assert comparison.wall_s > 0 and comparison.delays["HSVA"] > 0
+    from mmg.io.runs import read_run_for
+    from mmg.manoeuvres.procedure import measure_procedure
+
+    for run, other in (("zz_20", "zz_-20"), ("zz_-20", "zz_20")):  # each steered as MARIN steers, from the other
+        delay, source = comparison.delays["MARIN"][run]
+        assert delay == pytest.approx(measure_procedure(read_run_for(other, l7.particulars.Lpp), other)
+                                      .reversal_delay_s, rel=1e-12)
+        assert f"measured on {other}" in source
     files = []
     text = "\n".join(transfer.transfer_section(comparison, tmp_path, files))
     saved = pd.read_csv(tmp_path / "validation_transfer.csv")

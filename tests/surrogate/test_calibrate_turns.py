@@ -75,3 +75,34 @@ def test_calibrated_turns_are_one_fit_and_no_turning_set(l7, measured, tmp_path)
         run_index_calibration(FIT, PREDICT, ship=l7, prior=prior, turns="neutral")
     with pytest.raises(ValueError, match="give turns='calibrated' with it"):
         run_index_calibration(FIT, PREDICT, ship=l7, prior=prior, fit_options={"turn_neutral": True})
+
+
+def test_a_new_facility_s_zigzags_are_steered_with_its_other_predicted_zigzag(l7, measured):
+    """Fitted to HSVA's runs alone, MARIN's two zig-zags are each steered with MARIN's reversal delay measured on the
+    other one (never on itself), which is not HSVA's (MARIN's runs 0.13-0.15 s, HSVA's 0.26-0.29 s); the rows say so;
+    with transfer_steering="fitted" both take the fitted facility's; an unknown rule is refused."""
+    from mmg.io.runs import read_run_for
+    from mmg.manoeuvres.procedure import measure_procedure
+
+    prior, _ = measured
+    fit_runs, predict = ["hsva_10_05", "hsva_20_05"], ["zz_20", "zz_-20"]
+    own = run_index_calibration(fit_runs, predict, ship=l7, prior=prior, n_samples=20, seed=2, fit_options=QUICK,
+                                turns="calibrated")
+    pooled = run_index_calibration(fit_runs, predict, ship=l7, prior=prior, n_samples=20, seed=2, fit_options=QUICK,
+                                   turns="calibrated", transfer_steering="fitted")
+    fitted = [measure_procedure(read_run_for(n, l7.particulars.Lpp), n) for n in fit_runs]
+    hsva = np.average([p.reversal_delay_s for p in fitted], weights=[p.n_reversals for p in fitted])  # per reversal
+    for run, other in zip(predict, predict[::-1]):
+        delay = measure_procedure(read_run_for(other, l7.particulars.Lpp), other).reversal_delay_s
+        rows = [r for r in own["predicted"] if r["run"] == run]
+        assert [r["reversal_delay_s"] for r in rows] == pytest.approx([delay] * 2, rel=1e-12)
+        assert all(f"measured on {other}" in r["steering"] for r in rows)
+        assert abs(delay - hsva) > 0.08
+        assert [r["reversal_delay_s"] for r in pooled["predicted"] if r["run"] == run] == pytest.approx([hsva] * 2,
+                                                                                                        rel=1e-12)
+    # a shorter delay lets the heading run on less before each reversal: smaller overshoots than HSVA's steering
+    for a, b in zip(own["predicted"], pooled["predicted"]):
+        assert a["predicted"] < b["predicted"]
+    assert own["transfer_steering"] == "own-facility" and pooled["transfer_steering"] == "fitted"
+    with pytest.raises(ValueError, match="steering must be one of own-facility, fitted"):
+        run_index_calibration(fit_runs, predict, ship=l7, prior=prior, transfer_steering="own")

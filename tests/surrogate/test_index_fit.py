@@ -276,7 +276,7 @@ def test_facility_transfer_is_one_facility_fitted_predicting_the_other(l7, synth
     a = [replace(t, facility="A") for t in targets[:3]]
     b = [replace(t, facility="B") for t in targets[3:]]
     fit, rows = facility_transfer(l7, b + a, prior, fit_facility="A", predict_facility="B", n_samples=20, seed=1,
-                                  passes=1)
+                                  passes=1, steering="fitted")  # B's zig-zags steered as A's (own-facility: below)
     assert [t.name for t in fit.targets] == [t.name for t in a]
     direct = predict_targets(l7, fit_indices(l7, a, prior, passes=1), b, n_samples=20, seed=1).rows
     assert [{k: v for k, v in r.items() if k != "error_pct"} for r in rows] == direct
@@ -389,7 +389,7 @@ def test_own_facility_steering_takes_the_predicted_facility_s_other_zigzags(l7, 
                                  seed=1, passes=1, steering="own-facility")  # one B zig-zag: the fitted steering
     single = predict_targets(l7, fit, b[:1], n_samples=20, seed=1).rows
     assert [r["predicted"] for r in alone if r["run"] == b[0].name] == [r["predicted"] for r in single]
-    with pytest.raises(ValueError, match="steering must be one of fitted, own-facility"):
+    with pytest.raises(ValueError, match="steering must be one of own-facility, fitted"):
         facility_transfer(l7, a + b, prior, fit_facility="A", predict_facility="B", steering="own")
 
 
