@@ -68,6 +68,7 @@ import mmg
 from mmg.io.data_paths import HSVA_RUNS, MARIN_RUNS, data_dir
 from mmg.io.marin import MARIN_SCALE, read_marin
 from mmg.io.runs import read_run
+from reports.cli.printing import json_ready
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior, plausible_prior
 from surrogate.calibration.held_out import (
     TRANSFER_STEERING, facility_transfer, leave_one_out, nested_leave_one_out, summarise,
@@ -243,7 +244,7 @@ def transfer_rows(ship, targets, options: dict, n_samples: int, seed: int, unmea
     out = {}
     for r in rows:
         steered = {"reversal_delay_s": r["reversal_delay_s"], "steering": r["steering"]} \
-            if math.isfinite(r["reversal_delay_s"]) else {}  # a zig-zag's: what steered it
+            if math.isfinite(r["reversal_delay_s"]) else {}  # a zig-zag's: what steered it (a turn's is NaN)
         out.setdefault(r["run"], {})[index_of[r["kind"]]] = {**{k: r[k] for k in keys}, **steered}
     return {"runs": out, "fitted": [t.name for t in fit.targets], "summary": summarise(rows),
             "asymmetry": {n: float(fit.mean[fit.names.index(n)]) for n in ("delta_0", "Y_P0", "N_P0") if n in fit.names},
@@ -319,10 +320,10 @@ def main(argv=None) -> int:
     hmri = captive_prior("hmri", ship).extended(FITTED).subset(FITTED)
     if args.facility_only:
         report = facility_holdout(ship, targets, hmri.scaled(CANDIDATE_SCALE), n_samples, args.seed)  # issue 15's
-        print(json.dumps(report, indent=1, default=float))
+        print(json.dumps(json_ready(report), indent=1, allow_nan=False))
         return 0
     if args.nested is not None:
-        print(json.dumps(nested_report(ship, targets, hmri, args, n_samples, started), indent=1, default=float))
+        print(json.dumps(json_ready(nested_report(ship, targets, hmri, args, n_samples, started)), indent=1, allow_nan=False))
         return 0
 
     def log(msg):
@@ -350,7 +351,7 @@ def main(argv=None) -> int:
                 f"{run} " + " ".join(f"{k.split('_')[0]}{v['error_pct']:+.1f}%{'' if v['inside'] else '!'}"
                                      for k, v in ix.items()) for run, ix in transfer[name]["runs"].items()))
     report = summary_report(targets, results, rows_all, transfer, args, n_samples, started)
-    print(json.dumps(report, indent=1, default=float) if args.json else table(results, report))
+    print(json.dumps(json_ready(report), indent=1, allow_nan=False) if args.json else table(results, report))
     return 0
 
 

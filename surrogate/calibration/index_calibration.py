@@ -27,7 +27,7 @@ from surrogate.calibration.captive_prior import CaptivePrior, captive_prior
 from surrogate.calibration.held_out import (
     TRANSFER_STEERING_TEXT, check_steering, check_turns, predict_in_order, steer_groups, summarise,
 )
-from surrogate.calibration.index_fit import FITTED, NU0, RUN_STEERING, IndexFit, fit_indices
+from surrogate.calibration.index_fit import FITTED, NU0, RUN_STEERING, IndexFit, fit_indices, residual_form
 from surrogate.calibration.index_prediction import BAND_SAMPLES, predict_targets
 from surrogate.calibration.index_targets import COVERAGE_FACTOR, PUBLISHED_UNCERTAINTY, target_of
 
@@ -210,7 +210,8 @@ def calibration_file(fit: IndexFit, ship: Ship, runs: Sequence[str], seed: int, 
         "discrepancy_prior": discrepancy_prior(fit),
         "band_covariance": _band_table(fit), "turns": "calibrated" if turn_fit is None else DEFAULT_TURNS,
         "procedures": {f: vars(p) for f, p in fit.procedures.items()},
-        "steering": dict(fit.steering), "options": _plain(fit.options), "notes": list(fit.notes),
+        "steering": dict(fit.steering), "residuals": residual_form(fit.options.get("residual_dof")),
+        "options": _plain(fit.options), "notes": list(fit.notes),
     }
     return coeffile.CoefficientFile(
         coefficients=fit.coefficients(), name=f"{ship.name}-calibrated",
@@ -346,7 +347,8 @@ def _report(fit: IndexFit, base: CaptivePrior, ship: Ship, fit_runs, predict_run
         "information_eigenvalues": [float(x) for x in fit.information],
         "discrepancy": dict(fit.discrepancy), "discrepancy_dof": dict(fit.dof),
         "procedures": {f: vars(p) for f, p in fit.procedures.items()},
-        "steering": dict(fit.steering), "transfer_steering": transfer_steering, "options": _plain(fit.options),
+        "steering": dict(fit.steering), "transfer_steering": transfer_steering,
+        "residuals": residual_form(fit.options.get("residual_dof")), "options": _plain(fit.options),
         "plausibility": implausible_coefficients(fit.coefficients().to_dict()),
         "fitted": fitted, "predicted": predicted,
         "summary_predicted": summarise(held_out) if held_out else None,

@@ -97,6 +97,12 @@ benchmarks/results/holdout_cv_4000_draws.json). The drawn discrepancy's noise wa
 exactly, Gaussian residuals lead by 0.04, against a spread of 0.03-0.05 over the seeds."""
 
 
+def residual_form(residual_dof: float | None) -> str:
+    """What a fit's residuals were, in words (calibrate's report and file, ``residuals``): ``"gaussian"``, or
+    ``"student-t, <nu> degrees of freedom"``."""
+    return "gaussian" if residual_dof is None else f"student-t, {residual_dof:g} degrees of freedom"
+
+
 @dataclass
 class IndexFit:
     """The outcome of :func:`fit_indices` (module docstring)."""

@@ -148,6 +148,7 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
     assert "(nu + 1) / (nu + t^2) with nu = 8" in fitted_table and "residual weight" not in predicted_table
     cf = coeffile.read(out)
     assert cf.ship == "kvlcc2-l7" and cf.covariance is not None and set(cf.discrepancy) == {"os1", "os2"}
+    assert cf.tables["calibration"]["residuals"] == "student-t, 8 degrees of freedom"
     # what the discrepancy was pooled with: the published +-1 deg read as 95 %, two pseudo-observations
     pooled = cf.tables["calibration"]["discrepancy_prior"]
     assert pooled["std"] == {"os1": 0.5, "os2": 0.5} and pooled["pseudo_observations"] == 2.0
@@ -161,7 +162,8 @@ def test_index_calibration_command_writes_a_set_montecarlo_reads(tmp_path, l7, s
     report = json.loads(capsys.readouterr().out)
     rows = report["predicted"]
     assert [r["band_samples"] for r in rows] == [1000, 1000] and all(r["band_kind"] == "interval" for r in rows)
-    assert "residual_dof" not in report["options"]  # Gaussian residuals by default (RESIDUAL_DOF None)
+    assert "residual_dof" not in report["options"]  # Gaussian residuals by default (RESIDUAL_DOF None), and said
+    assert report["residuals"] == "gaussian"
     assert main(["calibrate", "--fit", "nonexistent_run"]) == 2
     assert "not found" in capsys.readouterr().err
 
