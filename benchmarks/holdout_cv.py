@@ -71,7 +71,8 @@ from mmg.io.runs import read_run
 from reports.cli.printing import json_ready
 from surrogate.calibration.captive_prior import CaptivePrior, captive_prior, plausible_prior
 from surrogate.calibration.held_out import (
-    TRANSFER_STEERING, facility_transfer, leave_one_out, nested_leave_one_out, summarise,
+    STEERING_RULES, TRANSFER_STEERING, facility_transfer, leave_one_out, nested_leave_one_out, steering_leave_one_out,
+    summarise,
 )
 from surrogate.calibration.index_calibration import DEFAULT_PRIOR_SCALE
 from surrogate.calibration.index_fit import FACILITY_STEERING, FITTED, RESIDUAL_DOF, RUN_STEERING, fit_indices
@@ -306,6 +307,10 @@ def main(argv=None) -> int:
     parser.add_argument("--transfer-steering", default="own-facility", choices=TRANSFER_STEERING,
                         help="the transfer's MARIN zig-zags each steered with MARIN's reversal delay measured on its "
                              "other zig-zag (own-facility, the default) or with HSVA's (fitted, the earlier default)")
+    parser.add_argument("--steering-cv", action="store_true",
+                        help="only a leave-one-run-out of each zig-zag steered three ways from the same fit: its own "
+                             "facility's procedure from the other runs, the facilities' mean delay, the other "
+                             "facility's (the --only variants, default calibrate's)")
     parser.add_argument("--nested", default=None,
                         help="only a nested leave-one-run-out: in each fold the variant (names as --only) with the "
                              "lowest interval score of leave-one-run-out over the other runs predicts the held-out one")
@@ -324,6 +329,10 @@ def main(argv=None) -> int:
         return 0
     if args.nested is not None:
         print(json.dumps(json_ready(nested_report(ship, targets, hmri, args, n_samples, started)), indent=1, allow_nan=False))
+        return 0
+    if args.steering_cv:
+        print(json.dumps(json_ready(steering_report(ship, targets, hmri, args, n_samples, started)), indent=1,
+                         allow_nan=False))
         return 0
 
     def log(msg):
@@ -368,6 +377,22 @@ def nested_report(ship, targets, hmri, args, n_samples: int, started: float) -> 
     return {"benchmark": "holdout_cv --nested", "candidates": list(candidates), "seed": args.seed,
             "n_samples": n_samples, "summary": summarise(rows), "choices": choices, "rows": rows,
             "wall_s": time.perf_counter() - started}
+
+
+def steering_report(ship, targets, hmri, args, n_samples: int, started: float) -> dict:
+    """``--steering-cv``: for each ``--only`` variant (default: calibrate's), every zig-zag held out and predicted
+    from the same fit steered by each rule of :data:`~surrogate.calibration.held_out.STEERING_RULES`; their summaries
+    and rows."""
+    names = CALIBRATE_DEFAULT if args.only is None else args.only
+    variants = calibrated_variants(ship, hmri, argparse.Namespace(**{**vars(args), "only": names}))
+    out = {}
+    for name, options in variants.items():
+        rows = steering_leave_one_out(ship, targets, n_samples=n_samples, seed=args.seed, **options)
+        out[name] = {rule: {"summary": summarise(r), "rows": r} for rule, r in rows.items()}
+        print(f"[{time.perf_counter() - started:7.1f} s] {name}: " + "; ".join(
+            f"{rule} {v['summary']['mae_deg']}" for rule, v in out[name].items()), file=sys.stderr, flush=True)
+    return {"benchmark": "holdout_cv --steering-cv", "rules": list(STEERING_RULES), "seed": args.seed,
+            "n_samples": n_samples, "variants": out, "wall_s": time.perf_counter() - started}
 
 
 def summary_report(targets, results, rows_all, transfer, args, n_samples, started) -> dict:

@@ -10,6 +10,7 @@ from typing import Sequence
 
 import numpy as np
 
+from mmg.manoeuvres.procedure import Procedure
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import fit_indices
@@ -31,7 +32,11 @@ the trial as its approach speed and rudder are, not a property of the hull: a pr
 that tank steers wherever the tank's runs say how. Only the other runs' rudder and heading timing enter
 (:func:`mmg.manoeuvres.procedure.measure_procedure`), never an index of theirs. HSVA's nine zig-zags fitted, MARIN's
 20/20 overshoots come out +0.82 / +1.72 / +1.91 / +0.58 deg against +1.43 / +2.11 / +2.48 / +0.92 with HSVA's delay
-(zz_20 os1, os2, zz_-20 os1, os2; benchmarks/holdout_cv.py ``--transfer``), the turns unchanged."""
+(zz_20 os1, os2, zz_-20 os1, os2; benchmarks/holdout_cv.py ``--transfer``), the turns unchanged. Cross-validated over
+the 11 MARIN and HSVA zig-zags (each held out, the same fit to the other 12 runs steered each way of
+:data:`STEERING_RULES`; ``--steering-cv``, band seeds 1 / 2 / 3): first / second overshoots 0.39 / 0.485 deg off with
+the own facility's procedure, 0.62 / 0.446 with the facilities' mean delay, 0.84 / 0.59 with the other facility's;
+coverage 0.955 / 0.909 / 0.773; interval score 2.78 / 3.57 / 5.19 (benchmarks/results/holdout_cv_steering.json)."""
 TRANSFER_STEERING_TEXT = {"own-facility": "its facility's procedure measured on that facility's other predicted "
                                           "zig-zags, where there are any (else the fitted facilities' mean)",
                           "fitted": "the fitted facilities' mean procedure"}
@@ -104,6 +109,41 @@ def leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
         if progress is not None:
             progress(i + 1, len(targets))
     return rows
+
+
+STEERING_RULES = ("own-facility", "pooled", "other-facility")
+"""How :func:`steering_leave_one_out` steers a held-out zig-zag: with its own facility's procedure from the other runs
+(leave-one-run-out's, and :data:`TRANSFER_STEERING`'s default for a facility no fitted zig-zag came from), with the
+fitted facilities' mean reversal delay and no heading offset (what ``"fitted"`` gives such a facility), or with the
+other facility's procedure alone (a transfer's ``"fitted"`` with one fitted facility)."""
+
+
+def steering_leave_one_out(ship: Ship, targets: Sequence[Target], prior: CaptivePrior, *,
+                           n_samples: int = BAND_SAMPLES, seed: int = 1, turns: str = "calibrated",
+                           turn_prior: CaptivePrior | None = None, **fit_options) -> dict[str, list[dict]]:
+    """Leave-one-run-out of each zig-zag, the same fit to the other runs predicting it steered each way of
+    :data:`STEERING_RULES` (``{rule: rows}``; the turns are not predicted): how much a facility's own steering is
+    worth to a prediction of its runs. Needs zig-zags of at least two facilities."""
+    targets = tuple(targets)
+    if len({t.facility for t in targets if t.procedure is not None}) < 2:
+        raise ValueError("steering_leave_one_out compares facilities' steering: it needs zig-zags of two facilities")
+    out = {rule: [] for rule in STEERING_RULES}
+    for i, held in enumerate(targets):
+        if held.procedure is None:
+            continue
+        fit = _fits(ship, targets[:i] + targets[i + 1:], prior, [held], turns, fit_options, turn_prior)[0][0]
+        own = fit.procedures
+        others = [f for f in own if f not in ("*", held.facility)]
+        delays = [own[f].reversal_delay_s for f in own if f != "*"]
+        steer = {"own-facility": own,
+                 "pooled": {**own, held.facility: Procedure(0.0, float(np.mean(delays)), len(delays),
+                                                            f"mean reversal delay of {', '.join(f for f in own if f != '*')}")},
+                 "other-facility": {**own, held.facility: own[others[0]]} if len(others) == 1 else None}
+        for rule, procedures in steer.items():
+            if procedures is not None:
+                out[rule] += predict_targets(ship, fit, [held], procedures=procedures, n_samples=n_samples,
+                                             seed=seed).rows
+    return out
 
 
 def nested_leave_one_out(ship: Ship, targets: Sequence[Target], candidates: dict, *, n_samples: int = BAND_SAMPLES,

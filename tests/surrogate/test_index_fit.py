@@ -451,3 +451,29 @@ def test_nested_leave_one_out_with_one_candidate_is_leave_one_out(l7, synthetic)
     assert choices[targets[0].name]["inner_interval_score"] == {"only": inner}
     with pytest.raises(ValueError, match="at least one candidate"):
         nested_leave_one_out(l7, targets[:3], {})
+
+
+def test_a_held_out_zigzag_steered_as_its_own_facility_steers_is_predicted_best(l7, synthetic):
+    """Two tanks steer the same true ship, A with a 0.10 s reversal delay and B with 0.35 s. Held out in turn, each
+    zig-zag is predicted from the same fit steered three ways: with its own facility's procedure from the other runs
+    (its delay measured back within 0.03 s), with the facilities' mean, with the other facility's. The trials were made
+    with the own facility's delay, so that steering predicts them best and the other facility's worst; one facility's
+    runs alone are refused."""
+    from surrogate.calibration.held_out import STEERING_RULES, steering_leave_one_out
+
+    truth, prior, _ = synthetic
+    delays = {"A": 0.10, "B": 0.35}
+    plans = [("A", 20, 20, "port"), ("A", 20, 5, "starboard"), ("B", 20, 20, "starboard"), ("B", 15, 5, "port")]
+    targets = [target_of(trial(l7, truth, Procedure(0.0, delays[f], 6).zigzag(a, b, first=side, overshoots=3),
+                               facility=f), f"{f}{i}") for i, (f, a, b, side) in enumerate(plans)]
+    rows = steering_leave_one_out(l7, targets, prior, n_samples=20, seed=1, passes=1)
+    assert tuple(rows) == STEERING_RULES and all(len(r) == 8 for r in rows.values())
+    for own, pooled, other in zip(rows["own-facility"], rows["pooled"], rows["other-facility"]):
+        facility, across = own["facility"], "B" if own["facility"] == "A" else "A"
+        assert own["reversal_delay_s"] == pytest.approx(delays[facility], abs=0.03)
+        assert other["reversal_delay_s"] == pytest.approx(delays[across], abs=0.03)
+        assert pooled["reversal_delay_s"] == pytest.approx(np.mean(list(delays.values())), abs=0.03)
+    mae = {rule: np.mean([abs(r["predicted"] - r["measured"]) for r in rs]) for rule, rs in rows.items()}
+    assert mae["own-facility"] < mae["pooled"] < mae["other-facility"]
+    with pytest.raises(ValueError, match="needs zig-zags of two facilities"):
+        steering_leave_one_out(l7, targets[:2], prior, n_samples=20, seed=1, passes=1)
