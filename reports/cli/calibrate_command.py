@@ -197,7 +197,7 @@ def add_calibrate_parser(sub) -> None:
                           "chose; delta_0 needs --no-neutral-helm)")
     cal.add_argument("--unmeasured", choices=("published", "ratio", "zero"), default=None,
                      help="indices: the model-form discrepancy of an index kind no fitted run measured: published "
-                          "(default: the published experiment uncertainty read as 95 %, 0.5 deg and 0.05 Lpp, 2 "
+                          "(default: the published experiment uncertainty read as 95 %%, 0.5 deg and 0.05 Lpp, 2 "
                           "degrees of freedom), ratio (the measured kinds' discrepancy relative to theirs), zero "
                           "(parameter band only)")
     cal.add_argument("--turn-asymmetry", default=None, metavar="TERMS",

@@ -120,6 +120,25 @@ def test_help_imports_no_heavy_library():
     assert out.splitlines()[-1] == "imported: ", out.splitlines()[-1]
 
 
+def test_every_subcommand_s_help_is_formatted():
+    """`mmguq CMD --help` for every command and subcommand: argparse formats each option's help with %-formatting,
+    so a bare "95 %" in a help text broke `mmguq calibrate --help` (a ValueError instead of the help)."""
+    import argparse
+
+    from reports.cli.parser import build_parser
+
+    def walk(parser, path):
+        assert parser.format_help().startswith("usage: "), path
+        yield path
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield from walk(sub, f"{path} {name}")
+
+    commands = list(walk(build_parser(), "mmguq"))
+    assert "mmguq calibrate" in commands and len(commands) > 10
+
+
 def test_identify_asymmetry_writes_the_single_screw_terms_with_their_std(capsys, tmp_path):
     """The virtual tank's Y&Y ship is single-screw symmetric: the identified delta_0, Y'_P0, N'_P0 lie within 3 std
     of 0, and the file carries them with their std (montecarlo --from and sobol --from vary them)."""
