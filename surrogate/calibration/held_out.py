@@ -10,7 +10,6 @@ from typing import Sequence
 
 import numpy as np
 
-from mmg.manoeuvres.procedure import Procedure
 from mmg.ship import Ship
 from surrogate.calibration.captive_prior import CaptivePrior
 from surrogate.calibration.index_fit import fit_indices
@@ -132,12 +131,9 @@ def steering_leave_one_out(ship: Ship, targets: Sequence[Target], prior: Captive
         if held.procedure is None:
             continue
         fit = _fits(ship, targets[:i] + targets[i + 1:], prior, [held], turns, fit_options, turn_prior)[0][0]
-        own = fit.procedures
+        own = fit.procedures  # its "*": the facilities' mean delay, what a facility not in it is steered with
         others = [f for f in own if f not in ("*", held.facility)]
-        delays = [own[f].reversal_delay_s for f in own if f != "*"]
-        steer = {"own-facility": own,
-                 "pooled": {**own, held.facility: Procedure(0.0, float(np.mean(delays)), len(delays),
-                                                            f"mean reversal delay of {', '.join(f for f in own if f != '*')}")},
+        steer = {"own-facility": own, "pooled": {**own, held.facility: own["*"]},
                  "other-facility": {**own, held.facility: own[others[0]]} if len(others) == 1 else None}
         for rule, procedures in steer.items():
             if procedures is not None:

@@ -165,8 +165,8 @@ def steering_procedure(t: Target, procedures: dict[str, Procedure] | None,
     (``heading_reference="course"``, where the run gives it) or that procedure's offset."""
     if t.manoeuvre != ZigZag.key:
         return None
-    proc = Procedure(source="standard zig-zag") if procedures is None else procedures.get(
-        t.facility, procedures.get("*", Procedure(source="standard zig-zag")))
+    standard = Procedure(source="standard zig-zag")
+    proc = standard if procedures is None else procedures.get(t.facility, procedures.get("*", standard))
     if procedures is not None and heading_reference == "course" and t.course_offset_deg is not None:
         proc = Procedure(t.course_offset_deg, proc.reversal_delay_s, proc.n_reversals,
                          f"{proc.source}; heading about the run's course")
